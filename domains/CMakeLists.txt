@@ -1,0 +1,2 @@
+# domains/domain.h is the header-only interface; one library per domain.
+add_subdirectory(navigation)
