@@ -1,0 +1,56 @@
+#pragma once
+// Where plan jobs run. The query generator only sees this interface: the
+// in-process backend runs jobs on local threads; the pipeline's designer
+// implements it by sending PLAN_REQUESTs to planner workers.
+
+#include <condition_variable>
+#include <functional>
+#include <mutex>
+#include <queue>
+#include <thread>
+#include <vector>
+
+#include "common/plan_job.h"
+
+namespace cred {
+
+class PlanningBackend {
+ public:
+  virtual ~PlanningBackend() = default;
+  // Runs every job (possibly concurrently); result i belongs to job i.
+  // Throws when a job cannot be completed.
+  virtual std::vector<std::vector<Trajectory>> Run(const std::vector<PlanJob>& jobs) = 0;
+};
+
+// Splits a job's weights (or rollout count) into at most `parts` jobs of
+// near-equal size, in order, so results concatenate back to the original
+// job's: rollout i keeps its seed, so results do not depend on the split.
+std::vector<PlanJob> SplitPlanJob(const PlanJob& job, int parts);
+
+// Runs jobs on a fixed pool of threads in this process.
+class LocalPlanningBackend : public PlanningBackend {
+ public:
+  struct Options {
+    int num_threads = 0;  // 0: std::thread::hardware_concurrency()
+  };
+  LocalPlanningBackend(const Domain& domain, Options options);
+  explicit LocalPlanningBackend(const Domain& domain) : LocalPlanningBackend(domain, Options()) {}
+  ~LocalPlanningBackend() override;
+  LocalPlanningBackend(const LocalPlanningBackend&) = delete;
+  LocalPlanningBackend& operator=(const LocalPlanningBackend&) = delete;
+
+  std::vector<std::vector<Trajectory>> Run(const std::vector<PlanJob>& jobs) override;
+  int num_threads() const { return static_cast<int>(threads_.size()); }
+
+ private:
+  void WorkerLoop();
+
+  const Domain& domain_;
+  std::vector<std::thread> threads_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::queue<std::function<void()>> tasks_;
+  bool stopping_ = false;
+};
+
+}  // namespace cred

@@ -1,0 +1,83 @@
+#!/usr/bin/env bash
+# cred set-up: installs the Debian packages cred needs (deploy/packages.txt),
+# configures and builds with CMake, then optionally runs the main job or the
+# test suite. Idempotent: packages already present are not reinstalled and an
+# existing build directory is reused.
+#
+#   deploy/setup.sh              install what is missing and build
+#   deploy/setup.sh run [ARGS]   ... then `cred run ARGS` (a full CRED session)
+#   deploy/setup.sh test         ... then the whole test suite (ctest)
+#
+# Environment: CRED_BUILD_DIR (default: build/ in the repository),
+#              CRED_BUILD_TYPE (default: Release), CRED_JOBS (default: nproc).
+set -euo pipefail
+
+repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+build_dir=${CRED_BUILD_DIR:-$repo/build}
+build_type=${CRED_BUILD_TYPE:-Release}
+jobs=${CRED_JOBS:-$(nproc)}
+
+say() { printf 'setup: %s\n' "$*"; }
+die() { printf 'setup: error: %s\n' "$*" >&2; exit 1; }
+
+usage() {
+  sed -n '2,12p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+}
+
+mode=build
+if [ $# -gt 0 ]; then
+  case "$1" in
+    run|test) mode=$1; shift ;;
+    build) shift ;;
+    -h|--help) usage; exit 0 ;;
+    *) usage >&2; die "unknown command '$1' (expected run, test or nothing)" ;;
+  esac
+fi
+if [ "$mode" = test ] && [ $# -gt 0 ]; then
+  die "'test' takes no arguments (run one test by hand: see README.md)"
+fi
+
+install_packages() {
+  [ -r /etc/debian_version ] || die "this script installs Debian packages; this is not a Debian system"
+  local wanted missing=()
+  mapfile -t wanted < <(grep -Ev '^\s*(#|$)' "$repo/deploy/packages.txt")
+  for p in "${wanted[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
+  done
+  if [ ${#missing[@]} -eq 0 ]; then
+    say "all ${#wanted[@]} Debian packages are installed"
+    return
+  fi
+  say "installing ${#missing[@]} missing Debian packages: ${missing[*]}"
+  local sudo=()
+  if [ "$(id -u)" -ne 0 ]; then
+    command -v sudo >/dev/null || die "not root and no sudo: install as root: apt-get install ${missing[*]}"
+    sudo=(sudo)
+  fi
+  export DEBIAN_FRONTEND=noninteractive
+  "${sudo[@]}" apt-get update -q || die "apt-get update failed (is a Debian mirror reachable?)"
+  "${sudo[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}" \
+    || die "apt-get install failed for: ${missing[*]}"
+}
+
+build() {
+  say "configuring $build_type build in $build_dir"
+  cmake -S "$repo" -B "$build_dir" -DCMAKE_BUILD_TYPE="$build_type" >"$build_dir/configure.log" 2>&1 \
+    || { cat "$build_dir/configure.log" >&2; die "CMake configure failed (log above)"; }
+  say "building with $jobs jobs"
+  cmake --build "$build_dir" -j "$jobs" || die "build failed"
+}
+
+install_packages
+mkdir -p "$build_dir"
+build
+
+case "$mode" in
+  build) say "built: $build_dir/tools/cred (try: $build_dir/tools/cred run --help)" ;;
+  run) exec "$build_dir/tools/cred" run "$@" ;;
+  test)
+    say "running the test suite"
+    cd "$build_dir"
+    exec ctest --output-on-failure -j "$jobs" --timeout 900
+    ;;
+esac
