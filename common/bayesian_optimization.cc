@@ -1,0 +1,213 @@
+#include "common/bayesian_optimization.h"
+
+#include <ceres/gradient_problem.h>
+#include <ceres/gradient_problem_solver.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "common/check.h"
+
+namespace cred {
+namespace {
+
+inline double Sigmoid(double u) { return 1.0 / (1.0 + std::exp(-u)); }
+
+// −UCB over u, where x = sigmoid(u) keeps the point inside the unit cube for
+// the unconstrained L-BFGS of Ceres.
+class NegativeUpperConfidenceBound : public ceres::FirstOrderFunction {
+ public:
+  NegativeUpperConfidenceBound(const GaussianProcess* gp, double kappa)
+      : gp_(gp), kappa_(kappa) {}
+
+  bool Evaluate(const double* u, double* cost, double* gradient) const override {
+    const int d = NumParameters();
+    const Eigen::Map<const Eigen::VectorXd> u_vec(u, d);
+    const Eigen::VectorXd x = u_vec.unaryExpr(&Sigmoid);
+    const GaussianProcess::PointPrediction p = gp_->PredictWithGradient(x);
+    *cost = -(p.mean + kappa_ * p.std);
+    if (gradient != nullptr) {
+      const Eigen::VectorXd dx_du = x.array() * (1.0 - x.array());
+      Eigen::Map<Eigen::VectorXd>(gradient, d) =
+          -((p.mean_gradient + kappa_ * p.std_gradient).cwiseProduct(dx_du));
+    }
+    return std::isfinite(*cost);
+  }
+
+  int NumParameters() const override { return gp_->num_inputs(); }
+
+ private:
+  const GaussianProcess* gp_;
+  double kappa_;
+};
+
+Eigen::VectorXd Logit(const Eigen::VectorXd& x) {
+  // Clamped so a candidate on a face still has a finite u.
+  const double eps = 1e-9;
+  return x.unaryExpr([eps](double v) {
+    const double t = std::clamp(v, eps, 1.0 - eps);
+    return std::log(t / (1.0 - t));
+  });
+}
+
+}  // namespace
+
+BayesianOptimizer::BayesianOptimizer(const Eigen::VectorXd& lower,
+                                     const Eigen::VectorXd& upper,
+                                     const Options& options)
+    : lower_(lower), upper_(upper), options_(options), rng_(options.seed) {
+  CRED_CHECK_ARG(lower.size() >= 1, "bounds must have at least one dimension");
+  CRED_CHECK_ARG(lower.size() == upper.size(),
+                 "lower has " << lower.size() << " entries, upper has "
+                              << upper.size());
+  CRED_CHECK_ARG(lower.allFinite() && upper.allFinite(),
+                 "bounds must be finite");
+  CRED_CHECK_ARG((lower.array() < upper.array()).all(),
+                 "every lower bound must be below its upper bound; lower = "
+                     << lower.transpose() << ", upper = " << upper.transpose());
+  CRED_CHECK_ARG((upper - lower).allFinite(),
+                 "the box is too wide to represent: upper − lower overflows");
+  CRED_CHECK_ARG(std::isfinite(options.kappa) && options.kappa >= 0.0,
+                 "kappa must be finite and >= 0, got " << options.kappa);
+  CRED_CHECK_ARG(options.init_points >= 0,
+                 "init_points must be >= 0, got " << options.init_points);
+  CRED_CHECK_ARG(options.n_random_candidates >= 1,
+                 "n_random_candidates must be >= 1, got "
+                     << options.n_random_candidates);
+  CRED_CHECK_ARG(options.n_lbfgs_starts >= 0 &&
+                     options.n_lbfgs_starts <= options.n_random_candidates,
+                 "n_lbfgs_starts must be in [0, n_random_candidates = "
+                     << options.n_random_candidates << "], got "
+                     << options.n_lbfgs_starts);
+  CRED_CHECK_ARG(options.max_lbfgs_iterations >= 1,
+                 "max_lbfgs_iterations must be >= 1, got "
+                     << options.max_lbfgs_iterations);
+  // Rejects bad surrogate options now rather than at the first guided step.
+  static_cast<void>(GaussianProcess(options.gp));
+}
+
+Eigen::VectorXd BayesianOptimizer::RandomUnitPoint() {
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  Eigen::VectorXd x(dimension());
+  for (int j = 0; j < dimension(); ++j) x[j] = uniform(rng_);
+  return x;
+}
+
+Eigen::VectorXd BayesianOptimizer::ToTheta(const Eigen::VectorXd& unit) const {
+  // Clamped: lower + 1·(upper − lower) may round past upper.
+  const Eigen::VectorXd theta =
+      lower_ + unit.cwiseProduct(upper_ - lower_);
+  return theta.cwiseMax(lower_).cwiseMin(upper_);
+}
+
+bool BayesianOptimizer::IsRegistered(const Eigen::VectorXd& theta) const {
+  return std::any_of(observations_.begin(), observations_.end(),
+                     [&](const Observation& o) { return o.theta == theta; });
+}
+
+Eigen::VectorXd BayesianOptimizer::Fallback(const std::string& reason) {
+  ++summary_.fallback_suggestions;
+  summary_.last_fallback_reason = reason;
+  return ToTheta(RandomUnitPoint());
+}
+
+Eigen::VectorXd BayesianOptimizer::Suggest() {
+  if (num_observations() < options_.init_points || num_observations() == 0) {
+    ++summary_.random_suggestions;
+    return ToTheta(RandomUnitPoint());
+  }
+
+  const int n = num_observations();
+  Eigen::MatrixXd X_unit(n, dimension());
+  Eigen::VectorXd y(n);
+  for (int i = 0; i < n; ++i) {
+    X_unit.row(i) = ((observations_[i].theta - lower_).array() /
+                     (upper_ - lower_).array())
+                        .transpose();
+    y[i] = observations_[i].value;
+  }
+  GaussianProcess::Options gp_options = options_.gp;
+  gp_options.seed = rng_();
+  GaussianProcess gp(gp_options);
+  try {
+    summary_.last_fit = gp.Fit(X_unit, y);
+  } catch (const NotPositiveDefiniteError& e) {
+    return Fallback(std::string("GP fit failed: ") + e.what());
+  }
+
+  const Eigen::VectorXd theta = ToTheta(MaximizeAcquisition(gp));
+  if (IsRegistered(theta)) {
+    return Fallback("the acquisition maximiser is an already registered θ");
+  }
+  ++summary_.guided_suggestions;
+  return theta;
+}
+
+Eigen::VectorXd BayesianOptimizer::MaximizeAcquisition(
+    const GaussianProcess& gp) {
+  const int d = dimension();
+  const int m = options_.n_random_candidates;
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  Eigen::MatrixXd candidates(m, d);
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j < d; ++j) candidates(i, j) = uniform(rng_);
+  }
+  const GaussianProcess::Prediction p = gp.Predict(candidates);
+  const Eigen::VectorXd ucb = p.mean + options_.kappa * p.std;
+
+  std::vector<int> order(m);
+  std::iota(order.begin(), order.end(), 0);
+  const int starts = options_.n_lbfgs_starts;
+  std::partial_sort(order.begin(), order.begin() + std::max(starts, 1),
+                    order.end(),
+                    [&](int a, int b) { return ucb[a] > ucb[b]; });
+  Eigen::VectorXd best_x = candidates.row(order[0]).transpose();
+  double best_value = ucb[order[0]];
+
+  const ceres::GradientProblem problem(
+      new NegativeUpperConfidenceBound(&gp, options_.kappa));
+  ceres::GradientProblemSolver::Options solver_options;
+  solver_options.line_search_direction_type = ceres::LBFGS;
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.max_num_iterations = options_.max_lbfgs_iterations;
+  for (int s = 0; s < starts; ++s) {
+    Eigen::VectorXd u = Logit(candidates.row(order[s]).transpose());
+    ceres::GradientProblemSolver::Summary solver_summary;
+    ceres::Solve(solver_options, problem, u.data(), &solver_summary);
+    const Eigen::VectorXd x = u.unaryExpr(&Sigmoid);
+    const GaussianProcess::Prediction at_x = gp.Predict(x.transpose());
+    const double value = at_x.mean[0] + options_.kappa * at_x.std[0];
+    if (std::isfinite(value) && value > best_value) {
+      best_value = value;
+      best_x = x;
+    }
+  }
+  summary_.last_acquisition = best_value;
+  return best_x;
+}
+
+void BayesianOptimizer::Register(const Eigen::VectorXd& theta, double value) {
+  CRED_CHECK_ARG(theta.size() == dimension(),
+                 "θ has " << theta.size() << " entries, expected "
+                          << dimension());
+  CRED_CHECK_ARG(theta.allFinite(), "θ has a non-finite entry");
+  CRED_CHECK_ARG(
+      (theta.array() >= lower_.array()).all() &&
+          (theta.array() <= upper_.array()).all(),
+      "θ = " << theta.transpose() << " is outside the bounds [" << lower_.transpose()
+             << "] .. [" << upper_.transpose() << "]");
+  CRED_CHECK_ARG(std::isfinite(value), "value must be finite, got " << value);
+  CRED_CHECK_ARG(!IsRegistered(theta),
+                 "θ = " << theta.transpose() << " is already registered");
+  observations_.push_back({theta, value});
+}
+
+BayesianOptimizer::Observation BayesianOptimizer::Best() const {
+  CRED_CHECK_ARG(!observations_.empty(), "no observations registered");
+  return *std::max_element(
+      observations_.begin(), observations_.end(),
+      [](const Observation& a, const Observation& b) { return a.value < b.value; });
+}
+
+}  // namespace cred
