@@ -1,7 +1,6 @@
 #include "services/messages.h"
 
 #include <chrono>
-#include <sstream>
 #include <utility>
 
 #include "common/check.h"
@@ -60,7 +59,7 @@ HeaderStamper::HeaderStamper(std::string sender) : sender_(std::move(sender)) {
 }
 
 header_t HeaderStamper::Make(const std::string& session_id, int32_t round) {
-  header_t header;
+  header_t header{};
   header.session_id = session_id;
   header.round = round;
   header.seq = next_seq_.fetch_add(1);
@@ -133,7 +132,7 @@ Eigen::VectorXd ToEigen(const std::vector<double>& v) {
 }
 
 trajectory_t ToMessage(const Trajectory& t) {
-  trajectory_t m;
+  trajectory_t m{};
   m.num_features = MessageCount(static_cast<size_t>(t.features.size()), "trajectory features");
   m.features = ToStdVector(t.features);
   m.num_points = MessageCount(t.path.size(), "trajectory path");

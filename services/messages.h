@@ -4,6 +4,9 @@
 // from the core structs, and checking that a message's array counts agree
 // with its arrays before it is encoded (lcm-gen's encoder trusts the counts
 // and would read past a shorter vector).
+//
+// Value-initialise messages you build (`belief_t belief{};`): lcm-gen's types
+// have no constructor, so their numbers are otherwise indeterminate.
 
 #include <Eigen/Core>
 #include <atomic>

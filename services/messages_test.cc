@@ -19,7 +19,7 @@ constexpr int kTrajectories = 10;
 constexpr int kPoints = 300;
 
 header_t Header() {
-  header_t h;
+  header_t h{};
   h.session_id = "session-2026-12-14T11:48:49-navigation-CRED-seed-123456789";
   h.round = 29;
   h.seq = 123456;
@@ -40,7 +40,7 @@ trajectory_t FullTrajectory() {
 }
 
 TEST(MessagesTest, DefaultSizeBeliefFitsOneDatagram) {
-  belief_t m;
+  belief_t m{};
   m.header = Header();
   m.num_samples = kSamples;
   m.dim = kDim;
@@ -51,7 +51,7 @@ TEST(MessagesTest, DefaultSizeBeliefFitsOneDatagram) {
 }
 
 TEST(MessagesTest, DefaultSizePlanResultFitsOneDatagram) {
-  plan_result_t m;
+  plan_result_t m{};
   m.header = Header();
   m.request_id = 987654321;
   m.worker_id = m.header.sender;
@@ -62,7 +62,7 @@ TEST(MessagesTest, DefaultSizePlanResultFitsOneDatagram) {
 }
 
 TEST(MessagesTest, LargestPlanRequestFitsOneDatagram) {
-  plan_request_t m;
+  plan_request_t m{};
   m.header = Header();
   m.worker_id = m.header.sender;
   m.domain = "navigation";
@@ -77,7 +77,7 @@ TEST(MessagesTest, LargestPlanRequestFitsOneDatagram) {
 }
 
 TEST(MessagesTest, DefaultSizeQueryAndRoundFitOneDatagram) {
-  query_t q;
+  query_t q{};
   q.header = Header();
   q.method = "MBP-ED";
   q.theta_dim = 20;
@@ -87,7 +87,7 @@ TEST(MessagesTest, DefaultSizeQueryAndRoundFitOneDatagram) {
   ASSERT_EQ(CheckShape(q), "");
   EXPECT_LT(q.getEncodedSize(), kDatagramBytes);
 
-  round_t r;
+  round_t r{};
   r.header = Header();
   r.method = "MBP-ED";
   r.theta_dim = 20;
@@ -101,7 +101,7 @@ TEST(MessagesTest, DefaultSizeQueryAndRoundFitOneDatagram) {
 }
 
 TEST(MessagesTest, ShapeCheckFindsCountsThatDisagreeWithArrays) {
-  belief_t m;
+  belief_t m{};
   m.num_samples = 2;
   m.dim = 3;
   m.samples = {{0, 0, 0}, {0, 0}};
@@ -112,7 +112,7 @@ TEST(MessagesTest, ShapeCheckFindsCountsThatDisagreeWithArrays) {
   m.num_samples = -1;
   EXPECT_NE(CheckShape(m).find("negative"), std::string::npos);
 
-  plan_result_t r;
+  plan_result_t r{};
   r.num_trajectories = 1;
   r.trajectories.push_back(FullTrajectory());
   r.trajectories[0].x.pop_back();

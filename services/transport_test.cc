@@ -34,7 +34,7 @@ class TransportTest : public ::testing::Test {
   }
 
   static preference_t Preference(int8_t answer) {
-    preference_t m;
+    preference_t m{};
     m.header.session_id = "s1";
     m.header.round = 3;
     m.header.seq = 7;
@@ -53,7 +53,7 @@ class TransportTest : public ::testing::Test {
   }
 
   static belief_t Belief() {
-    belief_t m;
+    belief_t m{};
     m.header.session_id = "s1";
     m.header.sender = "belief";
     m.num_samples = 2;
