@@ -1,0 +1,209 @@
+#include "domains/navigation/map_svg.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+
+#include "common/check.h"
+
+namespace cred {
+
+namespace {
+
+struct Style {
+  const char* id;
+  const char* label;
+  const char* colour;
+  double width;
+  const char* dash;  // "" for solid
+};
+constexpr Style kStyles[2] = {{"trajectory-A", "A", "#1f5fd6", 7.0, ""},
+                              {"trajectory-B", "B", "#d61f9b", 3.5, "10 6"}};
+
+std::string Escape(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string Num(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.1f", v);
+  return buffer;
+}
+
+// Maps metres (y north) to pixels (y down).
+class Frame {
+ public:
+  Frame(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, double width_px, double margin)
+      : lo_(lo), hi_(hi), margin_(margin) {
+    const Eigen::Vector2d span = (hi - lo).cwiseMax(1e-9);
+    scale_ = (width_px - 2 * margin) / std::max(span.x(), span.y());
+    width_ = span.x() * scale_ + 2 * margin;
+    height_ = span.y() * scale_ + 2 * margin;
+  }
+  Eigen::Vector2d operator()(const Eigen::Vector2d& p) const {
+    return {margin_ + (p.x() - lo_.x()) * scale_, margin_ + (hi_.y() - p.y()) * scale_};
+  }
+  double width() const { return width_; }
+  double height() const { return height_; }
+
+ private:
+  Eigen::Vector2d lo_, hi_;
+  double margin_, scale_ = 1.0, width_ = 0.0, height_ = 0.0;
+};
+
+std::string Points(const Frame& frame, const std::vector<Eigen::Vector2d>& points) {
+  std::string out;
+  for (const Eigen::Vector2d& p : points) {
+    const Eigen::Vector2d q = frame(p);
+    if (!out.empty()) out += ' ';
+    out += Num(q.x()) + "," + Num(q.y());
+  }
+  return out;
+}
+
+// Arrowheads spaced along the polyline (in pixels) and one at its end.
+std::string Arrowheads(const std::vector<Eigen::Vector2d>& px, const char* colour, double size) {
+  double total = 0.0;
+  for (size_t i = 1; i < px.size(); ++i) total += (px[i] - px[i - 1]).norm();
+  if (total <= 0.0) return "";
+  const double spacing = std::max(total / 5.0, 8.0 * size);
+  std::ostringstream out;
+  auto head = [&](const Eigen::Vector2d& tip, const Eigen::Vector2d& dir) {
+    const Eigen::Vector2d normal(-dir.y(), dir.x());
+    const Eigen::Vector2d back = tip - dir * (1.6 * size);
+    const Eigen::Vector2d a = back + normal * size, b = back - normal * size;
+    out << "<polygon fill=\"" << colour << "\" points=\"" << Num(tip.x()) << "," << Num(tip.y()) << " "
+        << Num(a.x()) << "," << Num(a.y()) << " " << Num(b.x()) << "," << Num(b.y()) << "\"/>\n";
+  };
+  double next = spacing / 2.0, walked = 0.0;
+  Eigen::Vector2d last_dir(1.0, 0.0);
+  for (size_t i = 1; i < px.size(); ++i) {
+    const Eigen::Vector2d d = px[i] - px[i - 1];
+    const double len = d.norm();
+    if (len <= 0.0) continue;
+    last_dir = d / len;
+    while (next <= walked + len && next < total - spacing / 3.0) {
+      head(px[i - 1] + last_dir * (next - walked), last_dir);
+      next += spacing;
+    }
+    walked += len;
+  }
+  head(px.back(), last_dir);
+  return out.str();
+}
+
+bool Finite(const Eigen::Vector2d& p) { return std::isfinite(p.x()) && std::isfinite(p.y()); }
+
+}  // namespace
+
+std::string RenderMapSvg(const MapPicture& picture) {
+  CRED_CHECK_ARG(picture.trajectories.size() <= 2,
+                 "at most two trajectories (A and B) can be drawn, got " << picture.trajectories.size());
+  CRED_CHECK_ARG(!picture.streets.empty(), "the picture has no streets");
+  CRED_CHECK_ARG(std::isfinite(picture.width_px) && picture.width_px >= 200.0,
+                 "width_px = " << picture.width_px << " must be at least 200");
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector2d hi = -lo;
+  auto extend = [&](const Eigen::Vector2d& p) {
+    CRED_CHECK_ARG(Finite(p), "a drawing coordinate is not finite");
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  };
+  for (const MapPicture::Street& s : picture.streets)
+    for (const Eigen::Vector2d& p : s.points) extend(p);
+  extend(picture.start);
+  extend(picture.goal);
+  for (const Trajectory* t : picture.trajectories) {
+    CRED_CHECK_ARG(t != nullptr, "a trajectory to draw is null");
+    for (const Eigen::Vector2d& p : t->path) extend(p);
+  }
+  const Frame frame(lo, hi, picture.width_px, 40.0);
+  const int legend_rows = static_cast<int>(picture.legend.size() + picture.trajectories.size()) + 2;
+  const double legend_top = frame.height() + 10.0;
+  const double height = legend_top + 20.0 * legend_rows + 30.0;
+
+  std::ostringstream svg;
+  svg << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+      << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << Num(frame.width()) << "\" height=\""
+      << Num(height) << "\" viewBox=\"0 0 " << Num(frame.width()) << " " << Num(height)
+      << "\" font-family=\"sans-serif\" font-size=\"14\">\n"
+      << "<title>" << Escape(picture.title) << "</title>\n"
+      << "<rect width=\"100%\" height=\"100%\" fill=\"#ffffff\"/>\n"
+      << "<g id=\"streets\" fill=\"none\" stroke-width=\"4\" stroke-linecap=\"round\" "
+         "stroke-linejoin=\"round\">\n";
+  for (const MapPicture::Street& s : picture.streets)
+    svg << "<polyline stroke=\"" << Escape(s.colour) << "\" points=\"" << Points(frame, s.points)
+        << "\"/>\n";
+  svg << "</g>\n";
+
+  for (size_t i = 0; i < picture.trajectories.size(); ++i) {
+    const Style& style = kStyles[i];
+    const Trajectory& t = *picture.trajectories[i];
+    svg << "<g id=\"" << style.id << "\">\n";
+    if (!t.path.empty()) {
+      std::vector<Eigen::Vector2d> px;
+      for (const Eigen::Vector2d& p : t.path) px.push_back(frame(p));
+      svg << "<polyline fill=\"none\" stroke=\"" << style.colour << "\" stroke-width=\"" << style.width
+          << "\" stroke-opacity=\"0.85\" stroke-linecap=\"round\" stroke-linejoin=\"round\"";
+      if (*style.dash) svg << " stroke-dasharray=\"" << style.dash << "\"";
+      svg << " points=\"" << Points(frame, t.path) << "\"/>\n"
+          << Arrowheads(px, style.colour, style.width + 2.0);
+      // Labels sit off the start, A above and B below, so both stay legible.
+      const double dy = i == 0 ? -14.0 : 24.0;
+      svg << "<text x=\"" << Num(px.front().x() + 10.0) << "\" y=\"" << Num(px.front().y() + dy)
+          << "\" fill=\"" << style.colour << "\" font-weight=\"bold\" font-size=\"18\">" << style.label
+          << "</text>\n";
+    }
+    svg << "</g>\n";
+  }
+
+  const Eigen::Vector2d s = frame(picture.start), g = frame(picture.goal);
+  svg << "<g id=\"start\"><circle cx=\"" << Num(s.x()) << "\" cy=\"" << Num(s.y())
+      << "\" r=\"8\" fill=\"#2e7d32\" stroke=\"#ffffff\" stroke-width=\"2\"/><text x=\"" << Num(s.x() - 20)
+      << "\" y=\"" << Num(s.y() + 26) << "\" fill=\"#2e7d32\" font-weight=\"bold\">start</text></g>\n"
+      << "<g id=\"goal\"><path d=\"M " << Num(g.x()) << " " << Num(g.y()) << " l -9 -18 a 9 9 0 1 1 18 0 z\" "
+      << "fill=\"#fbc02d\" stroke=\"#5d4037\" stroke-width=\"2\"/><text x=\"" << Num(g.x() - 16) << "\" y=\""
+      << Num(g.y() + 20) << "\" fill=\"#5d4037\" font-weight=\"bold\">goal</text></g>\n";
+
+  svg << "<g id=\"legend\">\n";
+  double y = legend_top;
+  for (const MapPicture::LegendEntry& e : picture.legend) {
+    svg << "<line x1=\"20\" y1=\"" << Num(y) << "\" x2=\"50\" y2=\"" << Num(y) << "\" stroke=\""
+        << Escape(e.colour) << "\" stroke-width=\"5\"/><text x=\"58\" y=\"" << Num(y + 5) << "\">"
+        << Escape(e.label) << "</text>\n";
+    y += 20.0;
+  }
+  for (size_t i = 0; i < picture.trajectories.size(); ++i) {
+    const Style& style = kStyles[i];
+    svg << "<line x1=\"20\" y1=\"" << Num(y) << "\" x2=\"50\" y2=\"" << Num(y) << "\" stroke=\""
+        << style.colour << "\" stroke-width=\"" << style.width << "\"";
+    if (*style.dash) svg << " stroke-dasharray=\"" << style.dash << "\"";
+    svg << "/><text x=\"58\" y=\"" << Num(y + 5) << "\">trajectory " << style.label << "</text>\n";
+    y += 20.0;
+  }
+  svg << "<circle cx=\"35\" cy=\"" << Num(y) << "\" r=\"6\" fill=\"#2e7d32\"/><text x=\"58\" y=\""
+      << Num(y + 5) << "\">start</text>\n";
+  y += 20.0;
+  svg << "<circle cx=\"35\" cy=\"" << Num(y) << "\" r=\"6\" fill=\"#fbc02d\" stroke=\"#5d4037\"/><text x=\"58\" y=\""
+      << Num(y + 5) << "\">goal</text>\n</g>\n";
+  if (!picture.credit.empty())
+    svg << "<text id=\"credit\" x=\"" << Num(frame.width() - 10.0) << "\" y=\"" << Num(height - 10.0)
+        << "\" text-anchor=\"end\" font-size=\"12\" fill=\"#444444\">" << Escape(picture.credit)
+        << "</text>\n";
+  svg << "</svg>\n";
+  return svg.str();
+}
+
+}  // namespace cred

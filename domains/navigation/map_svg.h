@@ -1,0 +1,38 @@
+#pragma once
+// SVG rendering of a street map with up to two trajectories drawn as arrows
+// (A and B). Knows nothing about terrains or OSM: it draws what it is given.
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "domains/domain.h"
+
+namespace cred {
+
+struct MapPicture {
+  struct Street {
+    std::vector<Eigen::Vector2d> points;  // metres, y pointing north
+    std::string colour;
+  };
+  struct LegendEntry {
+    std::string label;
+    std::string colour;
+  };
+  std::string title;
+  std::vector<Street> streets;
+  std::vector<LegendEntry> legend;  // street colours
+  Eigen::Vector2d start = Eigen::Vector2d::Zero();
+  Eigen::Vector2d goal = Eigen::Vector2d::Zero();
+  std::vector<const Trajectory*> trajectories;  // 0, 1 or 2: A then B, drawn from their path
+  std::string credit;                           // e.g. "© OpenStreetMap contributors"
+  double width_px = 900.0;
+};
+
+// A standalone SVG document. Trajectory A is blue and solid, B magenta and
+// dashed (narrower, on top), each with arrowheads along it and a label at its
+// start; both appear in the legend. Throws InvalidArgument for more than two
+// or null trajectories, a picture with no streets, or non-finite coordinates.
+std::string RenderMapSvg(const MapPicture& picture);
+
+}  // namespace cred

@@ -1,0 +1,400 @@
+#include "domains/navigation/navigation_domain.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <utility>
+
+#include "common/check.h"
+#include "domains/navigation/map_svg.h"
+#include "domains/navigation/splitmix.h"
+
+namespace cred {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kMetersPerDegree = 6371008.8 * kPi / 180.0;
+
+// Index of the node farthest (straight line) from p; ties to the lowest index,
+// which is the lowest id since nodes are sorted.
+int Farthest(const StreetGraph& graph, const LatLon& p) {
+  int best = 0;
+  double best_d = -1.0;
+  for (int i = 0; i < graph.num_nodes(); ++i) {
+    const double d = HaversineMeters(p, graph.nodes[i].position);
+    if (d > best_d) {
+      best_d = d;
+      best = i;
+    }
+  }
+  return best;
+}
+// The user study's weight of a terrain (length is −1), NaN when it has none.
+double StudyWeight(const std::string& terrain) {
+  if (terrain == "paved" || terrain == "concrete" || terrain == "brick") return -0.1;
+  if (terrain == "grass") return -2.0;
+  if (terrain == "asphalt") return -5.0;
+  return std::nan("");
+}
+
+}  // namespace
+
+NavigationDomain::NavigationDomain(const Options& options)
+    : options_(options), graph_(LoadStreetGraph(options.map_path)) {
+  Initialise();
+}
+
+NavigationDomain::NavigationDomain(StreetGraph graph, const Options& options)
+    : options_(options), graph_(std::move(graph)) {
+  Initialise();
+}
+
+void NavigationDomain::Initialise() {
+  CheckStreetGraph(graph_);
+  const TerrainSet& terrains = options_.terrain_set;
+  CheckTerrainSet(terrains);
+  CRED_CHECK_ARG(terrains.size() <= 255, "terrain set '" << terrains.name << "' has more than 255 types");
+  const int k_stretches = options_.num_segments;
+  CRED_CHECK_ARG(k_stretches >= 1 && k_stretches <= 1000,
+                 "num_segments = " << k_stretches << " is outside [1, 1000]");
+  CRED_CHECK_ARG(options_.horizon >= 0, "horizon = " << options_.horizon << " must be >= 0 (0: automatic)");
+  CRED_CHECK_ARG(std::isfinite(options_.horizon_factor) && options_.horizon_factor >= 1.0 &&
+                     options_.horizon_factor <= 100.0,
+                 "horizon_factor = " << options_.horizon_factor << " is outside [1, 100]");
+  CRED_CHECK_ARG(options_.range_environments >= 0 && options_.range_weights >= 0 &&
+                     options_.range_rollouts >= 0,
+                 "feature-range sample counts must be >= 0");
+  base_terrain_ = AssignBaseTerrain(graph_, terrains, options_.base_terrain_seed);
+
+  // Start and goal.
+  LatLon centre;
+  for (const StreetNode& n : graph_.nodes) {
+    centre.lat += n.position.lat / graph_.num_nodes();
+    centre.lon += n.position.lon / graph_.num_nodes();
+  }
+  int start = options_.start ? Resolve(*options_.start, "start") : -1;
+  int goal = options_.goal ? Resolve(*options_.goal, "goal") : -1;
+  if (start < 0 && goal < 0) start = Farthest(graph_, centre);
+  if (goal < 0) goal = Farthest(graph_, graph_.nodes[start].position);
+  if (start < 0) start = Farthest(graph_, graph_.nodes[goal].position);
+  CRED_CHECK_ARG(start != goal, "start and goal are the same intersection (node "
+                                    << graph_.nodes[start].id << ")");
+
+  // The default shortest path fixes the length scale and θ's stretches.
+  std::vector<double> edge_meters(graph_.num_edges());
+  for (int e = 0; e < graph_.num_edges(); ++e)
+    edge_meters[e] = graph_.segments[graph_.edges[e].segment].length_m;
+  shortest_path_ = ShortestPathEdges(graph_, edge_meters, start, goal, &length_scale_m_);
+  CRED_CHECK_ARG(length_scale_m_ > 0.0, "the start→goal shortest path has length 0");
+  const int hops = static_cast<int>(shortest_path_.size());
+  CRED_CHECK_ARG(hops >= k_stretches, "the start→goal shortest path has " << hops
+                                          << " street segments, fewer than num_segments = " << k_stretches
+                                          << "; lower num_segments or choose a farther goal");
+  // Stretch k starts at the first hop whose midpoint lies past k/K of the
+  // length, kept strictly increasing so that no stretch is empty.
+  std::vector<int> begin(k_stretches + 1, 0);
+  begin[k_stretches] = hops;
+  {
+    std::vector<double> mid(hops);
+    double walked = 0.0;
+    for (int i = 0; i < hops; ++i) {
+      mid[i] = walked + edge_meters[shortest_path_[i]] / 2.0;
+      walked += edge_meters[shortest_path_[i]];
+    }
+    for (int k = 1; k < k_stretches; ++k) {
+      int b = static_cast<int>(std::lower_bound(mid.begin(), mid.end(), length_scale_m_ * k / k_stretches) -
+                               mid.begin());
+      begin[k] = std::clamp(b, begin[k - 1] + 1, hops - (k_stretches - k));
+    }
+  }
+  stretches_.assign(k_stretches, {});
+  default_theta_.resize(k_stretches);
+  parameter_space_.lower = Eigen::VectorXd::Zero(k_stretches);
+  parameter_space_.upper = Eigen::VectorXd::Ones(k_stretches);
+  std::ostringstream intervals;
+  for (int t = 0; t < terrains.size(); ++t)
+    intervals << (t ? ", " : "") << "[" << static_cast<double>(t) / terrains.size() << ", "
+              << static_cast<double>(t + 1) / terrains.size() << (t + 1 == terrains.size() ? "] " : ") ")
+              << terrains.types[t].name;
+  for (int k = 0; k < k_stretches; ++k) {
+    std::vector<double> by_terrain(terrains.size(), 0.0);
+    double meters = 0.0;
+    for (int i = begin[k]; i < begin[k + 1]; ++i) {
+      const int segment = graph_.edges[shortest_path_[i]].segment;
+      stretches_[k].push_back(segment);
+      by_terrain[base_terrain_[segment]] += edge_meters[shortest_path_[i]];
+      meters += edge_meters[shortest_path_[i]];
+    }
+    const int dominant =
+        static_cast<int>(std::max_element(by_terrain.begin(), by_terrain.end()) - by_terrain.begin());
+    default_theta_[k] = terrains.ThetaOf(dominant);
+    std::ostringstream name, description;
+    name << "stretch_" << k + 1 << "_terrain";
+    description << "terrain of stretch " << k + 1 << " of " << k_stretches
+                << " of the default start->goal shortest path (street segments " << begin[k] + 1 << "-"
+                << begin[k + 1] << " of " << hops << ", from node "
+                << graph_.nodes[graph_.edges[shortest_path_[begin[k]]].from].id << " to node "
+                << graph_.nodes[graph_.edges[shortest_path_[begin[k + 1] - 1]].to].id << ", "
+                << std::lround(meters) << " m): " << intervals.str();
+    parameter_space_.names.push_back(name.str());
+    parameter_space_.descriptions.push_back(description.str());
+  }
+
+  ValueIterationPlanner::Options planner_options;
+  planner_options.gamma = options_.gamma;
+  planner_options.horizon = options_.horizon > 0
+                                ? options_.horizon
+                                : static_cast<int>(std::ceil(options_.horizon_factor * hops));
+  planner_ = std::make_unique<ValueIterationPlanner>(graph_, start, goal, planner_options);
+
+  feature_names_ = {"length"};
+  for (const TerrainType& t : terrains.types) feature_names_.push_back(t.name);
+  edge_length_.resize(graph_.num_edges());
+  edge_segment_.resize(graph_.num_edges());
+  for (int e = 0; e < graph_.num_edges(); ++e) {
+    edge_length_[e] = edge_meters[e] / length_scale_m_;
+    edge_segment_[e] = graph_.edges[e].segment;
+  }
+
+  double lat_lo = 90, lat_hi = -90, lon_lo = 180, lon_hi = -180;
+  for (const StreetNode& n : graph_.nodes) {
+    lat_lo = std::min(lat_lo, n.position.lat);
+    lat_hi = std::max(lat_hi, n.position.lat);
+    lon_lo = std::min(lon_lo, n.position.lon);
+    lon_hi = std::max(lon_hi, n.position.lon);
+  }
+  projection_origin_ = {(lat_lo + lat_hi) / 2, (lon_lo + lon_hi) / 2};
+  for (const StreetSegment& s : graph_.segments) {
+    std::vector<Eigen::Vector2d> points;
+    for (const LatLon& p : s.geometry) points.push_back(Project(p));
+    segment_points_.push_back(std::move(points));
+  }
+}
+
+int NavigationDomain::Resolve(const NodeSpec& spec, const char* which) const {
+  CRED_CHECK_ARG(spec.osm_id.has_value() != spec.position.has_value(),
+                 "the " << which << " needs exactly one of an OSM node id or coordinates");
+  if (spec.osm_id) {
+    const int node = graph_.FindNode(*spec.osm_id);
+    CRED_CHECK_ARG(node >= 0, "the " << which << " node " << *spec.osm_id
+                                     << " is not an intersection of the street network of '"
+                                     << graph_.source << "'");
+    return node;
+  }
+  return graph_.NearestNode(*spec.position);
+}
+
+Eigen::Vector2d NavigationDomain::Project(const LatLon& p) const {
+  // Equirectangular around the map centre: metres, y north. Accurate to well
+  // under a percent over a city.
+  return {(p.lon - projection_origin_.lon) * std::cos(projection_origin_.lat * kPi / 180.0) *
+              kMetersPerDegree,
+          (p.lat - projection_origin_.lat) * kMetersPerDegree};
+}
+
+const NavigationEnvironment& NavigationDomain::Cast(const Environment& env) const {
+  const auto* nav = dynamic_cast<const NavigationEnvironment*>(&env);
+  CRED_CHECK_ARG(nav != nullptr, "the environment was not made by a navigation domain");
+  CRED_CHECK_ARG(nav->segment_terrain().size() == graph_.segments.size(),
+                 "the environment has " << nav->segment_terrain().size() << " segments, the map "
+                                        << graph_.segments.size() << ": made by another domain");
+  return *nav;
+}
+
+void NavigationDomain::CheckWeights(const Eigen::VectorXd& w) const {
+  CRED_CHECK_ARG(w.size() == feature_dim(),
+                 "w has " << w.size() << " entries, the navigation features " << feature_dim());
+  CRED_CHECK_ARG(w.allFinite(), "w has a non-finite entry");
+}
+
+std::shared_ptr<const Environment> NavigationDomain::MakeEnvironment(const Eigen::VectorXd& theta) const {
+  CRED_CHECK_ARG(theta.size() == parameter_space_.dim(),
+                 "theta has " << theta.size() << " entries, expected " << parameter_space_.dim());
+  CRED_CHECK_ARG(parameter_space_.Contains(theta),
+                 "theta = [" << theta.transpose() << "] is not finite or not inside [0, 1]^" << theta.size());
+  std::vector<uint8_t> terrain(base_terrain_.begin(), base_terrain_.end());
+  for (int k = 0; k < theta.size(); ++k) {
+    const int t = options_.terrain_set.FromTheta(theta[k]);
+    for (int segment : stretches_[k]) terrain[segment] = static_cast<uint8_t>(t);
+  }
+  return std::make_shared<NavigationEnvironment>(theta, std::move(terrain));
+}
+
+std::vector<double> NavigationDomain::EdgeRewards(const Environment& env, const Eigen::VectorXd& w) const {
+  CheckWeights(w);
+  const std::vector<uint8_t>& terrain = Cast(env).segment_terrain();
+  std::vector<double> reward(edge_length_.size());
+  for (size_t e = 0; e < reward.size(); ++e)
+    reward[e] = edge_length_[e] * (w[0] + w[1 + terrain[edge_segment_[e]]]);
+  return reward;
+}
+
+Trajectory NavigationDomain::RouteTrajectory(const Environment& env, const std::vector<int>& edges) const {
+  const std::vector<uint8_t>& terrain = Cast(env).segment_terrain();
+  Trajectory t;
+  t.features = Eigen::VectorXd::Zero(feature_dim());
+  int node = start_node();
+  t.states.push_back(graph_.nodes[node].id);
+  t.path.push_back(Project(graph_.nodes[node].position));
+  for (int e : edges) {
+    CRED_CHECK_ARG(e >= 0 && e < graph_.num_edges() && graph_.edges[e].from == node,
+                   "edge " << e << " does not continue the walk at node " << graph_.nodes[node].id);
+    const StreetEdge& edge = graph_.edges[e];
+    t.features[0] += edge_length_[e];
+    t.features[1 + terrain[edge.segment]] += edge_length_[e];
+    const std::vector<Eigen::Vector2d>& points = segment_points_[edge.segment];
+    if (edge.reversed) {
+      t.path.insert(t.path.end(), points.rbegin() + 1, points.rend());
+    } else {
+      t.path.insert(t.path.end(), points.begin() + 1, points.end());
+    }
+    node = edge.to;
+    t.states.push_back(graph_.nodes[node].id);
+  }
+  t.reached_goal = node == goal_node();
+  if (!t.reached_goal) {
+    std::ostringstream note;
+    note << "the walk ends at node " << graph_.nodes[node].id << " after " << edges.size()
+         << " street segments, not at the goal";
+    t.note = note.str();
+  }
+  return t;
+}
+
+Trajectory NavigationDomain::Plan(const Environment& env, const Eigen::VectorXd& w) const {
+  const ValueIterationPlanner::Policy policy = planner_->Solve(EdgeRewards(env, w));
+  const ValueIterationPlanner::Route route = planner_->GreedyRoute(policy);
+  Trajectory t = RouteTrajectory(env, route.edges);
+  if (!route.reached_goal) {
+    std::ostringstream note;
+    note << "the goal is " << planner_->hops_to_goal(start_node())
+         << " street segments from the start, more than the horizon H = " << horizon();
+    t.note = note.str();
+  }
+  return t;
+}
+
+std::vector<Trajectory> NavigationDomain::RandomRollouts(const Environment& env, int count,
+                                                         uint64_t seed) const {
+  CRED_CHECK_ARG(count >= 0 && count <= 1000000, "count = " << count << " is outside [0, 1000000]");
+  Cast(env);
+  std::vector<Trajectory> rollouts;
+  rollouts.reserve(count);
+  std::vector<int> choices;
+  for (int k = 0; k < count; ++k) {
+    SplitMix64 rng(StreamSeed(seed, static_cast<uint64_t>(k)));
+    std::vector<int> edges;
+    int node = start_node();
+    int previous = -1;
+    for (int step = 0; step < horizon() && node != goal_node(); ++step) {
+      choices.clear();
+      for (int e = graph_.out_offsets[node]; e < graph_.out_offsets[node + 1]; ++e)
+        if (previous < 0 || graph_.edges[e].segment != graph_.edges[previous].segment) choices.push_back(e);
+      if (choices.empty())  // dead end: turning back is the only way
+        for (int e = graph_.out_offsets[node]; e < graph_.out_offsets[node + 1]; ++e) choices.push_back(e);
+      previous = choices[rng.Below(static_cast<int>(choices.size()))];
+      edges.push_back(previous);
+      node = graph_.edges[previous].to;
+    }
+    Trajectory t = RouteTrajectory(env, edges);
+    if (!t.reached_goal) t.note = "random walk without goal constraint; " + t.note;
+    rollouts.push_back(std::move(t));
+  }
+  return rollouts;
+}
+
+Trajectory NavigationDomain::EpsilonGreedyRollout(const Environment& env, const Eigen::VectorXd& w,
+                                                  double epsilon, uint64_t seed) const {
+  CRED_CHECK_ARG(std::isfinite(epsilon) && epsilon >= 0.0 && epsilon <= 1.0,
+                 "epsilon = " << epsilon << " is outside [0, 1]");
+  const ValueIterationPlanner::Policy policy = planner_->Solve(EdgeRewards(env, w));
+  SplitMix64 rng(StreamSeed(seed, 0));
+  std::vector<int> edges;
+  int node = start_node();
+  for (int steps_left = horizon(); steps_left > 0 && node != goal_node(); --steps_left) {
+    const int begin = graph_.out_offsets[node];
+    const int degree = graph_.out_offsets[node + 1] - begin;
+    int e = -1;
+    if (rng.Uniform() < epsilon) {
+      e = begin + rng.Below(degree);
+    } else {
+      e = planner_->BestEdge(policy, node, steps_left);
+      if (e < 0) {  // the goal is out of reach in time: head for it by fewest hops
+        for (int c = begin; c < begin + degree; ++c)
+          if (e < 0 || planner_->hops_to_goal(graph_.edges[c].to) < planner_->hops_to_goal(graph_.edges[e].to))
+            e = c;
+      }
+    }
+    edges.push_back(e);
+    node = graph_.edges[e].to;
+  }
+  Trajectory t = RouteTrajectory(env, edges);
+  if (!t.reached_goal) t.note = "epsilon-greedy rollout ran out of its H steps; " + t.note;
+  return t;
+}
+
+FeatureRanges NavigationDomain::feature_ranges() const {
+  std::call_once(ranges_once_, [this] {
+    SplitMix64 rng(options_.range_seed);
+    const int d = feature_dim();
+    Eigen::VectorXd lo = Eigen::VectorXd::Constant(d, std::numeric_limits<double>::infinity());
+    Eigen::VectorXd hi = -lo;
+    for (int i = 0; i <= options_.range_environments; ++i) {
+      Eigen::VectorXd theta = default_theta_;
+      if (i > 0)
+        for (int k = 0; k < theta.size(); ++k) theta[k] = rng.Uniform();
+      const auto env = MakeEnvironment(theta);
+      std::vector<Trajectory> samples = RandomRollouts(*env, options_.range_rollouts, rng.Next());
+      for (int j = 0; j < options_.range_weights; ++j) {
+        Eigen::VectorXd w(d);
+        for (int c = 0; c < d; ++c) w[c] = rng.Normal();
+        samples.push_back(Plan(*env, w / std::max(w.norm(), 1e-12)));
+      }
+      for (const Trajectory& t : samples) {
+        lo = lo.cwiseMin(t.features);
+        hi = hi.cwiseMax(t.features);
+      }
+    }
+    for (int c = 0; c < d; ++c) {
+      if (!(lo[c] <= hi[c])) lo[c] = hi[c] = 0.0;  // no samples at all
+      if (hi[c] - lo[c] < 1e-9) hi[c] = lo[c] + 1.0;
+    }
+    ranges_ = {lo, hi};
+  });
+  return ranges_;
+}
+
+std::string NavigationDomain::DrawSvg(const Environment& env,
+                                      const std::vector<const Trajectory*>& trajectories) const {
+  const std::vector<uint8_t>& terrain = Cast(env).segment_terrain();
+  const TerrainSet& terrains = options_.terrain_set;
+  MapPicture picture;
+  picture.title = "cred navigation: " + graph_.source;
+  for (size_t i = 0; i < graph_.segments.size(); ++i)
+    picture.streets.push_back({segment_points_[i], terrains.types[terrain[i]].colour});
+  for (const TerrainType& t : terrains.types) picture.legend.push_back({t.name, t.colour});
+  picture.start = Project(graph_.nodes[start_node()].position);
+  picture.goal = Project(graph_.nodes[goal_node()].position);
+  picture.trajectories = trajectories;
+  picture.credit = graph_.attribution;
+  return RenderMapSvg(picture);
+}
+
+Eigen::VectorXd NavigationDomain::user_study_weights() const {
+  for (const TerrainType& t : options_.terrain_set.types)
+    if (std::isnan(StudyWeight(t.name))) return {};
+  return UserStudyWeights(options_.terrain_set);
+}
+
+Eigen::VectorXd NavigationDomain::UserStudyWeights(const TerrainSet& set) {
+  Eigen::VectorXd w(set.size() + 1);
+  w[0] = -1.0;
+  for (int t = 0; t < set.size(); ++t) {
+    w[1 + t] = StudyWeight(set.types[t].name);
+    CRED_CHECK_ARG(!std::isnan(w[1 + t]), "the user study has no weight for terrain '" << set.types[t].name << "'");
+  }
+  return w.normalized();
+}
+
+}  // namespace cred

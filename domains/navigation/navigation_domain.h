@@ -1,0 +1,168 @@
+#pragma once
+// The navigation domain (DESIGN.md §6): a delivery robot on OpenStreetMap
+// streets.
+//
+// Features Φ = [length, distance on terrain 0, ..., distance on terrain T−1],
+// each divided by L₀, the length of the default start→goal shortest path of
+// the map (a constant of the domain instance, not of θ), so the shortest route
+// has length 1 and terrain distances sum to the length.
+//
+// θ ∈ [0,1]^K: the default shortest path is cut into K consecutive stretches
+// of about equal length (each at least one street segment); θ_k gives every
+// segment of stretch k (both directions) terrain min(T−1, floor(θ_k·T)). All
+// other segments keep their base terrain (terrain.h). The default θ keeps, per
+// stretch, the base terrain covering most of its length (the centre of that
+// terrain's interval).
+//
+// Plans are finite-horizon value iteration (value_iteration.h) with reward
+// wᵀΦ(edge); rollouts walk at most H steps.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "domains/domain.h"
+#include "domains/navigation/osm_import.h"
+#include "domains/navigation/street_graph.h"
+#include "domains/navigation/terrain.h"
+#include "domains/navigation/value_iteration.h"
+
+namespace cred {
+
+// Where a route starts or ends: an OSM node id, or coordinates (snapped to the
+// nearest intersection).
+struct NodeSpec {
+  std::optional<int64_t> osm_id;
+  std::optional<LatLon> position;
+
+  static NodeSpec Id(int64_t id) { return {id, std::nullopt}; }
+  static NodeSpec At(double lat, double lon) { return {std::nullopt, LatLon{lat, lon}}; }
+};
+
+// An environment: θ and the terrain of every street segment it implies.
+class NavigationEnvironment : public Environment {
+ public:
+  NavigationEnvironment(Eigen::VectorXd theta, std::vector<uint8_t> segment_terrain)
+      : theta_(std::move(theta)), segment_terrain_(std::move(segment_terrain)) {}
+  const Eigen::VectorXd& theta() const override { return theta_; }
+  const std::vector<uint8_t>& segment_terrain() const { return segment_terrain_; }
+
+ private:
+  Eigen::VectorXd theta_;
+  std::vector<uint8_t> segment_terrain_;
+};
+
+class NavigationDomain : public Domain {
+ public:
+  struct Options {
+    // The OSM map (ignored by the constructor that takes a StreetGraph).
+    std::string map_path = kDefaultMapPath;
+    // Unset: the intersection farthest from the map's centre is the start and
+    // the one farthest from the start the goal (straight-line distance, ties
+    // to the lowest node id); with only one given, the other is the node
+    // farthest from it.
+    std::optional<NodeSpec> start;
+    std::optional<NodeSpec> goal;
+    TerrainSet terrain_set = DefaultTerrainSet();
+    int num_segments = 6;         // K: stretches of the shortest path θ controls
+    uint64_t base_terrain_seed = 1;
+    double gamma = 1.0;           // discount in (0, 1]
+    // H, the most steps a walk may take. 0: ceil(horizon_factor × hops of the
+    // default shortest path) — room for detours with twice as many turns.
+    int horizon = 0;
+    double horizon_factor = 2.0;
+    // Feature ranges (computed on first use, then cached): the default θ plus
+    // `range_environments` random θ; in each, plans for `range_weights` random
+    // unit w (any signs) and `range_rollouts` random rollouts.
+    int range_environments = 8;
+    int range_weights = 8;
+    int range_rollouts = 8;
+    uint64_t range_seed = 7;
+  };
+
+  // Loads options.map_path (LoadStreetGraph); throws InvalidArgument on a bad
+  // map or options.
+  explicit NavigationDomain(const Options& options);
+  // Uses `graph` (e.g. MakeSyntheticCity); options.map_path is ignored.
+  NavigationDomain(StreetGraph graph, const Options& options);
+
+  std::string name() const override { return "navigation"; }
+  const ParameterSpace& parameter_space() const override { return parameter_space_; }
+  const std::vector<std::string>& feature_names() const override { return feature_names_; }
+  Eigen::VectorXd default_theta() const override { return default_theta_; }
+  std::shared_ptr<const Environment> MakeEnvironment(const Eigen::VectorXd& theta) const override;
+  Trajectory Plan(const Environment& env, const Eigen::VectorXd& w) const override;
+  // Random walks from the start, at most H steps, stopping at the goal. A walk
+  // does not turn straight back unless it is at a dead end, so it explores
+  // rather than dithers. reached_goal says whether it ended at the goal.
+  std::vector<Trajectory> RandomRollouts(const Environment& env, int count,
+                                         uint64_t seed) const override;
+  // The H-step policy for w, with a uniformly random action with probability
+  // epsilon. Where a random detour has left the goal out of reach in the steps
+  // remaining, the greedy step heads for it by fewest hops.
+  Trajectory EpsilonGreedyRollout(const Environment& env, const Eigen::VectorXd& w, double epsilon,
+                                  uint64_t seed) const override;
+  // Per feature, [min, max] over the sampled trajectories (Options:
+  // range_*); a range that comes out empty is widened to [lo, lo + 1].
+  // Computed on the first call, thread-safely, then cached.
+  FeatureRanges feature_ranges() const override;
+  // UserStudyWeights(terrain_set()), or empty for a custom terrain set the
+  // user study has no weights for.
+  Eigen::VectorXd user_study_weights() const override;
+  // Streets coloured by terrain, start and goal, trajectories A (blue, solid)
+  // and B (magenta, dashed) as arrows, a legend and the map's data credit.
+  std::string DrawSvg(const Environment& env,
+                      const std::vector<const Trajectory*>& trajectories) const override;
+
+  // The user-study ground truth, normalised: length −1, paved −0.1, grass −2,
+  // asphalt −5, concrete −0.1; brick (not in the paper) −0.1 like paved.
+  // Throws InvalidArgument for a terrain set with other names.
+  static Eigen::VectorXd UserStudyWeights(const TerrainSet& set);
+
+  const StreetGraph& graph() const { return graph_; }
+  const TerrainSet& terrain_set() const { return options_.terrain_set; }
+  const std::vector<int>& base_terrain() const { return base_terrain_; }
+  int start_node() const { return planner_->start(); }
+  int goal_node() const { return planner_->goal(); }
+  int horizon() const { return planner_->horizon(); }
+  double length_scale_m() const { return length_scale_m_; }  // L₀
+  // The default start→goal shortest path (edge indices) and the segment
+  // indices of each stretch θ controls.
+  const std::vector<int>& default_shortest_path() const { return shortest_path_; }
+  const std::vector<std::vector<int>>& theta_stretches() const { return stretches_; }
+
+  // Reward wᵀΦ(edge) of every edge in env (what Plan maximises).
+  std::vector<double> EdgeRewards(const Environment& env, const Eigen::VectorXd& w) const;
+  // The trajectory of a walk from the start along `edges` in env.
+  Trajectory RouteTrajectory(const Environment& env, const std::vector<int>& edges) const;
+
+ private:
+  void Initialise();
+  const NavigationEnvironment& Cast(const Environment& env) const;
+  void CheckWeights(const Eigen::VectorXd& w) const;
+  int Resolve(const NodeSpec& spec, const char* which) const;
+  Eigen::Vector2d Project(const LatLon& p) const;
+
+  Options options_;
+  StreetGraph graph_;
+  std::vector<int> base_terrain_;
+  std::unique_ptr<ValueIterationPlanner> planner_;
+  double length_scale_m_ = 1.0;
+  std::vector<int> shortest_path_;
+  std::vector<std::vector<int>> stretches_;
+  ParameterSpace parameter_space_;
+  std::vector<std::string> feature_names_;
+  Eigen::VectorXd default_theta_;
+  std::vector<double> edge_length_;      // per edge, metres / L₀
+  std::vector<int> edge_segment_;
+  LatLon projection_origin_;
+  std::vector<std::vector<Eigen::Vector2d>> segment_points_;  // projected geometry, metres
+  mutable std::once_flag ranges_once_;
+  mutable FeatureRanges ranges_;
+};
+
+}  // namespace cred
