@@ -7,6 +7,7 @@
 #include <functional>
 #include <mutex>
 #include <queue>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -20,6 +21,9 @@ class PlanningBackend {
   // Runs every job (possibly concurrently); result i belongs to job i.
   // Throws when a job cannot be completed.
   virtual std::vector<std::vector<Trajectory>> Run(const std::vector<PlanJob>& jobs) = 0;
+  // The session and round the following jobs belong to (remote backends put
+  // them on the wire; local ones need not care).
+  virtual void BeginRound(const std::string& /*session_id*/, int /*round*/) {}
 };
 
 // Splits a job's weights (or rollout count) into at most `parts` jobs of

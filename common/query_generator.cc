@@ -1,0 +1,228 @@
+#include "common/query_generator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <numeric>
+#include <random>
+#include <stdexcept>
+
+#include "common/check.h"
+#include "common/diversity.h"
+#include "common/information_gain.h"
+#include "common/seed.h"
+
+namespace cred {
+namespace {
+
+double MillisecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+Eigen::VectorXd UniformTheta(const ParameterSpace& space, std::mt19937_64& rng) {
+  Eigen::VectorXd theta(space.dim());
+  for (int i = 0; i < space.dim(); ++i) {
+    const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;
+    theta[i] = space.lower[i] + u * (space.upper[i] - space.lower[i]);
+  }
+  return theta;
+}
+
+}  // namespace
+
+QueryGenerator::QueryGenerator(const Domain& domain, PlanningBackend& backend, Options options)
+    : domain_(domain), backend_(backend), options_(std::move(options)) {
+  CRED_CHECK_ARG(options_.num_diverse_weights >= 2,
+                 "num_diverse_weights (M) must be >= 2, got " << options_.num_diverse_weights);
+  CRED_CHECK_ARG(options_.num_candidate_weights >= options_.num_diverse_weights,
+                 "num_candidate_weights (N = " << options_.num_candidate_weights
+                                               << ") must be >= num_diverse_weights (M = "
+                                               << options_.num_diverse_weights << ")");
+  CRED_CHECK_ARG(options_.environment_evaluations >= 1,
+                 "environment_evaluations must be >= 1, got " << options_.environment_evaluations);
+  CRED_CHECK_ARG(options_.epsilon >= 0.0 && options_.epsilon <= 1.0,
+                 "epsilon must be in [0, 1], got " << options_.epsilon);
+  CRED_CHECK_ARG(std::isfinite(options_.beta) && options_.beta > 0.0,
+                 "beta must be finite and > 0, got " << options_.beta);
+  const long budget = static_cast<long>(options_.environment_evaluations) *
+                      options_.num_diverse_weights;
+  CRED_CHECK_ARG(budget <= kMaxRolloutsPerJob,
+                 "environment_evaluations × M = " << budget << " exceeds " << kMaxRolloutsPerJob);
+}
+
+QueryGenerator::Scored QueryGenerator::BestPair(const std::vector<Trajectory>& candidates,
+                                                const Belief& belief,
+                                                bool allow_unfinished) const {
+  std::vector<int> usable;
+  for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
+    if (allow_unfinished || candidates[i].reached_goal) usable.push_back(i);
+  }
+  Scored best;
+  if (usable.size() < 2) return best;
+  Eigen::MatrixXd features(usable.size(), domain_.feature_dim());
+  for (size_t k = 0; k < usable.size(); ++k) {
+    features.row(k) = candidates[usable[k]].features.transpose();
+  }
+  const Eigen::MatrixXd pairwise =
+      PairwiseInformationGain(RewardMatrix(belief.samples, features), options_.beta);
+  const auto pair = MostInformativePair(pairwise);
+  best.info_gain = pair.info_gain;
+  best.a = usable[pair.a];
+  best.b = usable[pair.b];
+  return best;
+}
+
+std::vector<std::vector<Trajectory>> QueryGenerator::Candidates(
+    const std::vector<Eigen::VectorXd>& thetas, const Eigen::MatrixXd& weights,
+    const Belief& belief, uint64_t seed, double* planning_ms) {
+  const TrajectoryStrategy strategy = TrajectoryStrategyOf(options_.method);
+  const int m = options_.num_diverse_weights;
+  std::vector<PlanJob> jobs;
+  for (size_t i = 0; i < thetas.size(); ++i) {
+    PlanJob job;
+    job.theta = thetas[i];
+    job.seed = DeriveSeed(seed, i);
+    switch (strategy) {
+      case TrajectoryStrategy::kCounterfactual:
+        job.kind = PlanJob::Kind::kOptimal;
+        job.weights = weights;
+        break;
+      case TrajectoryStrategy::kRandomRollouts:
+        job.kind = PlanJob::Kind::kRandomRollouts;
+        job.count = m;
+        break;
+      case TrajectoryStrategy::kMeanBeliefPolicy:
+        job.kind = PlanJob::Kind::kEpsilonGreedy;
+        job.weights = belief.mean.transpose().replicate(m, 1);
+        job.epsilon = options_.epsilon;
+        break;
+    }
+    jobs.push_back(std::move(job));
+  }
+  const auto start = std::chrono::steady_clock::now();
+  auto out = backend_.Run(jobs);
+  *planning_ms += MillisecondsSince(start);
+  return out;
+}
+
+Query QueryGenerator::Generate(const Belief& belief, int round) {
+  const auto start = std::chrono::steady_clock::now();
+  const int d = domain_.feature_dim();
+  CRED_CHECK_ARG(round >= 1, "round must be >= 1, got " << round);
+  CRED_CHECK_ARG(belief.samples.cols() == d && belief.mean.size() == d,
+                 "belief has dimension " << belief.samples.cols() << ", domain '"
+                                         << domain_.name() << "' has " << d << " features");
+  CRED_CHECK_ARG(belief.samples.rows() >= 1, "belief has no samples");
+  CRED_CHECK_ARG(belief.samples.allFinite() && belief.mean.allFinite(),
+                 "belief contains NaN or Inf");
+
+  const Method method = options_.method;
+  const TrajectoryStrategy trajectories = TrajectoryStrategyOf(method);
+  const ParameterSpace& space = domain_.parameter_space();
+  const uint64_t round_seed = DeriveSeed(options_.seed, static_cast<uint64_t>(round));
+  std::mt19937_64 rng(round_seed);
+  const int m = options_.num_diverse_weights;
+  const int budget = options_.environment_evaluations;
+
+  // Counterfactual weights: N belief samples, of which the M most diverse.
+  Eigen::MatrixXd weights;
+  if (trajectories == TrajectoryStrategy::kCounterfactual) {
+    const int s = static_cast<int>(belief.samples.rows());
+    std::vector<int> order(s);
+    std::iota(order.begin(), order.end(), 0);
+    std::shuffle(order.begin(), order.end(), rng);
+    order.resize(std::min(s, options_.num_candidate_weights));
+    Eigen::MatrixXd drawn(order.size(), d);
+    for (size_t i = 0; i < order.size(); ++i) drawn.row(i) = belief.samples.row(order[i]);
+    const std::vector<int> diverse = SelectDiverseWeights(drawn, m, belief.mean);
+    weights.resize(diverse.size(), d);
+    for (size_t i = 0; i < diverse.size(); ++i) weights.row(i) = drawn.row(diverse[i]);
+  }
+
+  Query query;
+  query.method = method;
+  double best = -1.0;
+  const bool allow_unfinished = trajectories == TrajectoryStrategy::kRandomRollouts;
+  // Scores one environment's candidates; keeps the best pair seen this round.
+  auto consider = [&](const Eigen::VectorXd& theta, const std::vector<Trajectory>& candidates) {
+    const Scored scored = BestPair(candidates, belief, allow_unfinished);
+    ++query.environments_evaluated;
+    query.trajectories_generated += static_cast<int>(candidates.size());
+    if (scored.a >= 0 && scored.info_gain > best) {
+      best = scored.info_gain;
+      query.theta = theta;
+      query.a = candidates[scored.a];
+      query.b = candidates[scored.b];
+    }
+    return std::max(0.0, scored.info_gain);
+  };
+
+  switch (EnvironmentStrategyOf(method)) {
+    case EnvironmentStrategy::kFixed: {
+      const Eigen::VectorXd theta = domain_.default_theta();
+      if (trajectories == TrajectoryStrategy::kCounterfactual) {
+        consider(theta, Candidates({theta}, weights, belief, round_seed, &query.planning_ms)[0]);
+        break;
+      }
+      // Random trajectories in the one environment get the whole budget.
+      PlanJob job;
+      job.theta = theta;
+      if (trajectories == TrajectoryStrategy::kRandomRollouts) {
+        if (!rr_pool_) {
+          // Pre-generated once per session, as RR's fixed trajectory set.
+          job.kind = PlanJob::Kind::kRandomRollouts;
+          job.count = budget * m;
+          job.seed = DeriveSeed(options_.seed, 0);
+          const auto t0 = std::chrono::steady_clock::now();
+          rr_pool_ = backend_.Run({job})[0];
+          query.planning_ms += MillisecondsSince(t0);
+        }
+        consider(theta, *rr_pool_);
+      } else {
+        job.kind = PlanJob::Kind::kEpsilonGreedy;
+        job.weights = belief.mean.transpose().replicate(budget * m, 1);
+        job.epsilon = options_.epsilon;
+        job.seed = round_seed;
+        const auto t0 = std::chrono::steady_clock::now();
+        consider(theta, backend_.Run({job})[0]);
+        query.planning_ms += MillisecondsSince(t0);
+      }
+      break;
+    }
+    case EnvironmentStrategy::kRandom: {
+      std::vector<Eigen::VectorXd> thetas;
+      for (int i = 0; i < budget; ++i) thetas.push_back(UniformTheta(space, rng));
+      const auto all = Candidates(thetas, weights, belief, round_seed, &query.planning_ms);
+      for (int i = 0; i < budget; ++i) consider(thetas[i], all[i]);
+      break;
+    }
+    case EnvironmentStrategy::kBayesianOptimization: {
+      BayesianOptimizer::Options bo_options = options_.bayesian_optimization;
+      bo_options.seed = DeriveSeed(round_seed, 1);
+      BayesianOptimizer optimizer(space.lower, space.upper, bo_options);
+      // The initial random points are independent: evaluate them as one batch.
+      const int init = std::min(budget, std::max(1, bo_options.init_points));
+      std::vector<Eigen::VectorXd> thetas;
+      for (int i = 0; i < init; ++i) thetas.push_back(optimizer.Suggest());
+      const auto first = Candidates(thetas, weights, belief, round_seed, &query.planning_ms);
+      for (int i = 0; i < init; ++i) optimizer.Register(thetas[i], consider(thetas[i], first[i]));
+      for (int i = init; i < budget; ++i) {
+        const Eigen::VectorXd theta = optimizer.Suggest();
+        const auto next =
+            Candidates({theta}, weights, belief, DeriveSeed(round_seed, 1000 + i), &query.planning_ms);
+        optimizer.Register(theta, consider(theta, next[0]));
+      }
+      break;
+    }
+  }
+  if (best < 0.0) {
+    throw std::runtime_error(MethodName(method) + " round " + std::to_string(round) +
+                             ": no environment gave two usable candidate trajectories on domain '" +
+                             domain_.name() + "'");
+  }
+  query.info_gain = best;
+  query.generation_ms = MillisecondsSince(start);
+  return query;
+}
+
+}  // namespace cred

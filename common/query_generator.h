@@ -1,0 +1,88 @@
+#pragma once
+// Query generation: one round's choice of environment θ and trajectory pair
+// (ξ_A, ξ_B), for every method of the paper. CRED is the bilevel problem
+//   max_θ max_(ξA,ξB) F(ξA, ξB; θ)
+// with the outer max by Bayesian optimisation over Θ and the inner max by
+// counterfactual reasoning: plan for M diverse belief samples and take the
+// most informative pair. The other methods swap one of the two strategies
+// (common/method.h). The same code serves the pipeline's designer and the
+// experiment tool; planning goes through a PlanningBackend.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/bayesian_optimization.h"
+#include "common/belief.h"
+#include "common/method.h"
+#include "common/planning_backend.h"
+#include "domains/domain.h"
+
+namespace cred {
+
+struct Query {
+  Method method = Method::kCred;
+  Eigen::VectorXd theta;
+  Trajectory a;
+  Trajectory b;
+  double info_gain = 0.0;          // bits, under the belief the query was made for
+  int environments_evaluated = 0;  // environments θ whose candidates were scored
+  int trajectories_generated = 0;  // candidate trajectories scored this round
+  double generation_ms = 0.0;      // wall time of Generate()
+  double planning_ms = 0.0;        // of which spent waiting for the planning backend
+};
+
+class QueryGenerator {
+ public:
+  struct Options {
+    Method method = Method::kCred;
+    // Weights drawn from the belief (N) and the diverse subset planned for (M).
+    int num_candidate_weights = 100;
+    int num_diverse_weights = 10;
+    // Environments evaluated per round by BO (init points included) and by
+    // domain randomisation; fixed-environment methods with random
+    // trajectories spend the same budget (environment_evaluations × M
+    // trajectories) in the one environment.
+    int environment_evaluations = 30;
+    double epsilon = 0.25;  // MBP's ε-greedy exploration
+    double beta = 1.0;      // the likelihood's β used to score information gain
+    uint64_t seed = 0;
+    BayesianOptimizer::Options bayesian_optimization;  // seed overridden per round
+  };
+
+  // The domain and backend must outlive the generator.
+  QueryGenerator(const Domain& domain, PlanningBackend& backend, Options options);
+
+  // The query for `round` (1-based) given the current belief. Deterministic
+  // for (options.seed, round, belief). Throws InvalidArgument on a belief of
+  // the wrong dimension, std::runtime_error when no environment yields two
+  // candidate trajectories.
+  Query Generate(const Belief& belief, int round);
+
+  const Options& options() const { return options_; }
+
+ private:
+  struct Scored {
+    double info_gain = -1.0;
+    int a = -1, b = -1;
+  };
+  // Scores every pair of `candidates` under the belief; pairs of trajectories
+  // that missed the goal are excluded unless `allow_unfinished`.
+  Scored BestPair(const std::vector<Trajectory>& candidates, const Belief& belief,
+                  bool allow_unfinished) const;
+  // Candidate trajectories for each θ, through the backend.
+  std::vector<std::vector<Trajectory>> Candidates(const std::vector<Eigen::VectorXd>& thetas,
+                                                  const Eigen::MatrixXd& weights,
+                                                  const Belief& belief, uint64_t seed,
+                                                  double* planning_ms);
+
+  const Domain& domain_;
+  PlanningBackend& backend_;
+  Options options_;
+  // RR's pre-generated rollouts in the fixed environment, made on first use.
+  std::optional<std::vector<Trajectory>> rr_pool_;
+};
+
+}  // namespace cred
