@@ -83,6 +83,10 @@ class Domain {
 
   virtual FeatureRanges feature_ranges() const = 0;
 
+  // The ground-truth w of the paper's user study in this domain (unit
+  // length), or empty when the domain has none.
+  virtual Eigen::VectorXd user_study_weights() const { return {}; }
+
   // An SVG picture of env with up to two trajectories (drawn as A and B).
   virtual std::string DrawSvg(const Environment& env,
                               const std::vector<const Trajectory*>& trajectories) const = 0;

@@ -1,0 +1,78 @@
+#include "domains/registry.h"
+
+#include <algorithm>
+
+#include "common/check.h"
+#include "domains/navigation/navigation_domain.h"
+
+namespace cred {
+namespace {
+
+NodeSpec ParseNodeSpec(const nlohmann::json& value, const char* key) {
+  if (value.is_number_integer()) return NodeSpec::Id(value.get<int64_t>());
+  CRED_CHECK_ARG(value.is_array() && value.size() == 2 && value[0].is_number() &&
+                     value[1].is_number(),
+                 "domain config '" << key << "' must be an OSM node id or [lat, lon], got "
+                                   << value.dump());
+  return NodeSpec::At(value[0].get<double>(), value[1].get<double>());
+}
+
+std::unique_ptr<Domain> MakeNavigation(const nlohmann::json& config) {
+  static const std::vector<std::string> kKeys = {"name",         "map",   "start",  "goal",
+                                                 "terrain_set",  "segments", "terrain_seed",
+                                                 "gamma",        "horizon"};
+  for (auto it = config.begin(); it != config.end(); ++it) {
+    CRED_CHECK_ARG(std::find(kKeys.begin(), kKeys.end(), it.key()) != kKeys.end(),
+                   "unknown navigation config key '" << it.key() << "'");
+  }
+  NavigationDomain::Options options;
+  try {
+    if (config.contains("map")) options.map_path = config.at("map").get<std::string>();
+    if (config.contains("start")) options.start = ParseNodeSpec(config["start"], "start");
+    if (config.contains("goal")) options.goal = ParseNodeSpec(config["goal"], "goal");
+    if (config.contains("terrain_set")) {
+      options.terrain_set = TerrainSetByName(config.at("terrain_set").get<std::string>());
+    }
+    if (config.contains("segments")) options.num_segments = config.at("segments").get<int>();
+    if (config.contains("terrain_seed")) {
+      options.base_terrain_seed = config.at("terrain_seed").get<uint64_t>();
+    }
+    if (config.contains("gamma")) options.gamma = config.at("gamma").get<double>();
+    if (config.contains("horizon")) options.horizon = config.at("horizon").get<int>();
+  } catch (const nlohmann::json::exception& e) {
+    CRED_CHECK_ARG(false, "bad navigation config " << config.dump() << ": " << e.what());
+  }
+  return std::make_unique<NavigationDomain>(options);
+}
+
+}  // namespace
+
+const std::vector<std::string>& DomainNames() {
+  static const std::vector<std::string> kNames = {"navigation"};
+  return kNames;
+}
+
+nlohmann::json DefaultDomainConfig(const std::string& name) {
+  if (name == "navigation") {
+    const NavigationDomain::Options d;
+    return {{"name", "navigation"},        {"map", d.map_path},
+            {"terrain_set", d.terrain_set.name}, {"segments", d.num_segments},
+            {"terrain_seed", d.base_terrain_seed}, {"gamma", d.gamma},
+            {"horizon", d.horizon}};
+  }
+  std::string valid;
+  for (const auto& n : DomainNames()) valid += (valid.empty() ? "" : ", ") + n;
+  CRED_CHECK_ARG(false, "unknown domain '" << name << "' (valid: " << valid << ")");
+  return {};  // not reached
+}
+
+std::unique_ptr<Domain> MakeDomain(const nlohmann::json& config) {
+  CRED_CHECK_ARG(config.is_object() && config.contains("name") && config["name"].is_string(),
+                 "domain config must be an object with a string \"name\", got " << config.dump());
+  const std::string name = config["name"].get<std::string>();
+  if (name == "navigation") return MakeNavigation(config);
+  DefaultDomainConfig(name);  // throws, listing the valid names
+  return nullptr;
+}
+
+}  // namespace cred

@@ -1,0 +1,31 @@
+#pragma once
+// Builds a domain from its JSON configuration, so services, tools and
+// experiments name domains the same way and a session's config_json fully
+// determines its domain. Schema (all keys but "name" optional):
+//
+//   {"name": "navigation", "map": "<.osm|.osm.bz2|.osm.gz|.osm.pbf>",
+//    "start": <OSM node id> | [lat, lon], "goal": <OSM node id> | [lat, lon],
+//    "terrain_set": "default" | "full", "segments": 6, "terrain_seed": 1,
+//    "gamma": 1.0, "horizon": 0}
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "domains/domain.h"
+
+namespace cred {
+
+// The names MakeDomain accepts.
+const std::vector<std::string>& DomainNames();
+
+// The configuration of `name` with every default spelled out.
+nlohmann::json DefaultDomainConfig(const std::string& name);
+
+// Throws InvalidArgument naming the offending key on an unknown domain, an
+// unknown key, a value of the wrong type, or a map that cannot be loaded.
+std::unique_ptr<Domain> MakeDomain(const nlohmann::json& config);
+
+}  // namespace cred
