@@ -171,8 +171,9 @@ std::string RenderMapSvg(const MapPicture& picture) {
 
   const Eigen::Vector2d s = frame(picture.start), g = frame(picture.goal);
   svg << "<g id=\"start\"><circle cx=\"" << Num(s.x()) << "\" cy=\"" << Num(s.y())
-      << "\" r=\"8\" fill=\"#2e7d32\" stroke=\"#ffffff\" stroke-width=\"2\"/><text x=\"" << Num(s.x() - 20)
-      << "\" y=\"" << Num(s.y() + 26) << "\" fill=\"#2e7d32\" font-weight=\"bold\">start</text></g>\n"
+      << "\" r=\"8\" fill=\"#2e7d32\" stroke=\"#ffffff\" stroke-width=\"2\"/><text x=\"" << Num(s.x() - 14)
+      << "\" y=\"" << Num(s.y() + 5)
+      << "\" text-anchor=\"end\" fill=\"#2e7d32\" font-weight=\"bold\">start</text></g>\n"
       << "<g id=\"goal\"><path d=\"M " << Num(g.x()) << " " << Num(g.y()) << " l -9 -18 a 9 9 0 1 1 18 0 z\" "
       << "fill=\"#fbc02d\" stroke=\"#5d4037\" stroke-width=\"2\"/><text x=\"" << Num(g.x() - 16) << "\" y=\""
       << Num(g.y() + 20) << "\" fill=\"#5d4037\" font-weight=\"bold\">goal</text></g>\n";

@@ -61,10 +61,10 @@ class NavigationDomain : public Domain {
   struct Options {
     // The OSM map (ignored by the constructor that takes a StreetGraph).
     std::string map_path = kDefaultMapPath;
-    // Unset: the intersection farthest from the map's centre is the start and
-    // the one farthest from the start the goal (straight-line distance, ties
-    // to the lowest node id); with only one given, the other is the node
-    // farthest from it.
+    // Unset: the intersection farthest from the mean position of all
+    // intersections is the start and the one farthest from the start the
+    // goal (straight-line distance, ties to the lowest node id); with only
+    // one given, the other is the node farthest from it.
     std::optional<NodeSpec> start;
     std::optional<NodeSpec> goal;
     TerrainSet terrain_set = DefaultTerrainSet();
