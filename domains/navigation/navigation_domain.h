@@ -15,7 +15,8 @@
 // terrain's interval).
 //
 // Plans are finite-horizon value iteration (value_iteration.h) with reward
-// wᵀΦ(edge); rollouts walk at most H steps.
+// wᵀΦ(edge); rollouts walk at most H steps. Trajectory::states are OSM node
+// ids; Trajectory::path is in metres east/north of the map's centre.
 
 #include <Eigen/Core>
 #include <cstdint>
