@@ -661,7 +661,9 @@ SessionStore::CommitSummary SessionStore::CommitRound(const RoundRecord& round,
                          .c_str());
   existing.Bind(1, round.session_id).Bind(2, int64_t{round.round});
   if (existing.Step()) {
-    for (size_t i = 0; i < values.size(); ++i) {
+    // utime (when the ROUND was published) is not content: a round
+    // re-announced later is the same round. It is the last column.
+    for (size_t i = 0; i + 1 < values.size(); ++i) {
       if (!SameValue(values[i], existing.Column(static_cast<int>(i)))) {
         throw StoreConflict(where + " is already stored with a different " + kRoundColumnNames[i]);
       }
@@ -803,7 +805,7 @@ std::vector<RawMessage> SessionStore::LoadMessages(const std::string& session_id
   std::lock_guard<std::mutex> lock(*mutex_);
   Statement select(db_, path_,
                    "SELECT session_id, round, channel, utime, bytes FROM messages "
-                   "WHERE session_id IS ? ORDER BY id");
+                   "WHERE session_id IS ? ORDER BY utime, id");
   select.Bind(1, NullableText(session_id));
   std::vector<RawMessage> messages;
   while (select.Step()) {

@@ -9,9 +9,10 @@
 // committed round is lost even to a power cut. Several processes may read
 // while one writes (WAL); writers wait up to busy_timeout_ms for each other.
 //
-// Idempotency: storing a round again with identical content is a no-op (a
-// re-delivered ROUND, a replayed session); different content for a stored
-// (session, round) is a StoreConflict and changes nothing. A raw message is
+// Idempotency: storing a round again with identical content (every field but
+// its utime) is a no-op (a re-delivered or re-announced ROUND, a replayed
+// session); different content for a stored (session, round) is a
+// StoreConflict and changes nothing. A raw message is
 // stored once: a byte-identical message on the same channel of the same
 // session is a duplicate (the header's seq and utime make distinct messages
 // distinct).
@@ -169,8 +170,8 @@ class SessionStore {
   std::optional<RoundRecord> LoadRound(const std::string& session_id, int round) const;
   // The highest-numbered stored round: where a restarted service resumes.
   std::optional<RoundRecord> LastRound(const std::string& session_id) const;
-  // The session's raw messages in the order they were stored ("" loads the
-  // messages that belong to no session).
+  // The session's raw messages in the order they were received (utime; ties
+  // in the order stored). "" loads the messages that belong to no session.
   std::vector<RawMessage> LoadMessages(const std::string& session_id) const;
 
   // SQLite's integrity check: "ok", or the problems it found.

@@ -295,6 +295,11 @@ TEST_F(SessionStoreTest, RoundStoredAgainWithIdenticalContentIsANoOp) {
   EXPECT_EQ(again.messages_duplicate, 3);
   EXPECT_EQ(store.LoadRounds("s1").size(), 1u);
   EXPECT_EQ(store.LoadMessages("s1").size(), 3u);
+  // Re-announced later: the same round; the first utime stays.
+  RoundRecord later = Round(0);
+  later.utime += 1'000'000;
+  EXPECT_FALSE(store.CommitRound(later, {}).round_inserted);
+  EXPECT_EQ(store.LoadRound("s1", 0)->utime, Round(0).utime);
   // A message heard for the first time is still kept.
   auto more = Messages(0, 3);
   more.push_back(Messages(0, 5)[3]);

@@ -57,13 +57,12 @@ struct RawView {
 
 using SubscriptionId = int64_t;
 
-namespace internal {
 // "" when raw decodes as exactly one T (fingerprint, lengths, no trailing
 // bytes), else why not. Never throws: lcm-gen's decoder throws
 // std::length_error / std::bad_alloc for negative lengths, which is caught.
+// Typed subscriptions use it; so can a raw handler that decodes by channel.
 template <class T>
-std::string DecodeLcm(const RawView& raw, T* message);
-}  // namespace internal
+std::string DecodeMessage(const RawView& raw, T* message);
 
 class Transport {
  public:
@@ -203,10 +202,8 @@ class LcmTransport final : public Transport {
 
 // ---------------------------------------------------------------- templates
 
-namespace internal {
-
 template <class T>
-std::string DecodeLcm(const RawView& raw, T* message) {
+std::string DecodeMessage(const RawView& raw, T* message) {
   const std::string type = std::string("cred.") + T::getTypeName();
   if (raw.size < 8) {
     return "truncated: " + std::to_string(raw.size) + " bytes cannot hold a " + type;
@@ -233,8 +230,6 @@ std::string DecodeLcm(const RawView& raw, T* message) {
   return "";
 }
 
-}  // namespace internal
-
 template <class T>
 void Transport::Publish(const std::string& channel, const T& message) {
   const std::string shape = CheckShape(message);
@@ -256,8 +251,8 @@ SubscriptionId Transport::Subscribe(const std::string& channel, Handler<T> handl
   return Subscribe(
       channel,
       [this, handler = std::move(handler)](const RawView& raw) {
-        T message;
-        const std::string error = internal::DecodeLcm(raw, &message);
+        T message{};
+        const std::string error = DecodeMessage(raw, &message);
         if (!error.empty()) {
           ReportError(std::string(raw.channel), error);
           return;
