@@ -3,5 +3,5 @@
 # *_bench.cc) is part of cred_services; add a service's executable below.
 cred_add_library(cred_services ${CMAKE_CURRENT_SOURCE_DIR}
   DEPS cred_common cred_lcmtypes PkgConfig::LCM spdlog::spdlog nlohmann_json::nlohmann_json
-       SQLite::SQLite3 Threads::Threads
+       Threads::Threads
   TEST_DEPS GTest::gmock)

@@ -14,7 +14,8 @@
 //   commit and at SESSION_END).
 // * SESSION_END marks the session finished.
 // * Malformed, invalid or (with a session filter) foreign messages are
-//   dropped with a logged reason; the recorder keeps running.
+//   dropped with a logged reason; the recorder keeps running. Heartbeats
+//   belong to no session and are kept whatever the filter.
 //
 // Resuming: on an existing database, committed rounds are kept; a re-delivered
 // ROUND is a no-op (identical) or a logged conflict (different). A recorder
