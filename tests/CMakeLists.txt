@@ -1,1 +1,14 @@
-# tests
+# Integration tests: the real services, domains and SQLite files together.
+# In-process tests use memq://; multi-process tests run udpm inside a private
+# network namespace (tests/netns_run.sh) and never join a multicast group on
+# the machine's own network.
+file(GLOB cred_integration_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
+foreach(test_source ${cred_integration_tests})
+  get_filename_component(test_name ${test_source} NAME_WE)
+  add_executable(cred_${test_name} ${test_source})
+  target_link_libraries(cred_${test_name} PRIVATE cred_services cred_domains GTest::gtest GTest::gtest_main)
+  target_compile_definitions(cred_${test_name} PRIVATE
+    CRED_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CRED_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  add_test(NAME cred_${test_name} COMMAND cred_${test_name})
+  set_tests_properties(cred_${test_name} PROPERTIES TIMEOUT 900)
+endforeach()

@@ -1,0 +1,11 @@
+# The processes of a multi-process CRED session on one host, started in this
+# order by deploy/launch.sh. One process per line: NAME COMMAND [ARGS...].
+# A NAME ending in '*' is started WORKERS times, with ${I} = 0..WORKERS-1.
+# Variables: ${BIN} (the build's executables), ${URL} (LCM URL), ${DB},
+# ${WORKERS}, ${I}, ${DOMAIN_ARGS} and ${RUN_ARGS} (the launcher's extra
+# arguments, given to the workers' domain and to `cred run`).
+recorder        ${BIN}/services/cred-recorder --lcm-url ${URL} --db ${DB}
+belief-sampler  ${BIN}/services/cred-belief-sampler --lcm-url ${URL}
+collector       ${BIN}/services/cred-preference-collector --lcm-url ${URL}
+worker*         ${BIN}/services/cred-planner-worker --lcm-url ${URL} --worker-id worker-${I} ${DOMAIN_ARGS}
+designer        ${BIN}/tools/cred run --transport udpm --lcm-url ${URL} --workers ${WORKERS} ${RUN_ARGS}

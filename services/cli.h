@@ -1,0 +1,50 @@
+#pragma once
+// Command-line flags shared by `cred` and the service executables, so every
+// process of a session names its domain, transport and session the same way.
+
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "common/session_config.h"
+
+namespace cred {
+
+struct DomainFlags {
+  std::string domain = "navigation";
+  std::string map;          // navigation: .osm / .osm.bz2 / .osm.gz / .osm.pbf
+  std::string start, goal;  // navigation: OSM node id or "lat,lon"
+  std::string terrain_set;  // navigation: default | full
+  int segments = 0;         // navigation: 0 = domain default
+  std::string config_json;  // overrides all of the above when set
+};
+void AddDomainFlags(CLI::App& app, DomainFlags* flags);
+// Throws InvalidArgument on a malformed --start/--goal or --domain-config.
+nlohmann::json DomainConfigFromFlags(const DomainFlags& flags);
+
+struct TransportFlags {
+  std::string url;  // empty: the command's default
+};
+void AddTransportFlags(CLI::App& app, TransportFlags* flags, const std::string& default_help);
+
+// The LCM URL for multi-process sessions on one host or a lab network.
+inline constexpr char kDefaultUdpmUrl[] = "udpm://239.255.76.67:7667?ttl=1";
+
+struct SessionFlags {
+  std::string method = "CRED";
+  int rounds = 20;
+  uint64_t seed = 0;
+  std::string user = "user-study";  // user-study | kmeans:<i> | terminal
+  double user_beta = 0.0;           // 0: noiseless
+  std::string session_id;           // empty: derived from domain, method, seed and time
+  int samples = 0;                  // belief samples S; 0: default
+  int diverse = 0;                  // M; 0: default
+  int evaluations = 0;              // environments per round; 0: default
+};
+void AddSessionFlags(CLI::App& app, SessionFlags* flags);
+// The full session config; resolves the simulated user's w on `domain`.
+SessionConfig SessionConfigFromFlags(const SessionFlags& flags, const nlohmann::json& domain_config,
+                                     const Domain& domain);
+
+}  // namespace cred

@@ -1,0 +1,118 @@
+// The whole pipeline in one process on memq://: every service class, the
+// real navigation domain on the default map, a simulated user, and the
+// recorder writing a real SQLite file.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <memory>
+#include <vector>
+
+#include "common/session_store.h"
+#include "domains/registry.h"
+#include "services/belief_sampler_service.h"
+#include "services/channels.h"
+#include "services/cli.h"
+#include "services/designer.h"
+#include "services/planner_worker.h"
+#include "services/preference_collector.h"
+#include "services/recorder.h"
+#include "services/remote_planning_backend.h"
+#include "services/transport.h"
+
+namespace cred {
+namespace {
+
+std::string TempDb(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / "cred-pipeline-test";
+  std::filesystem::create_directories(dir);
+  const auto path = dir / name;
+  std::filesystem::remove(path);
+  std::filesystem::remove(path.string() + "-wal");
+  std::filesystem::remove(path.string() + "-shm");
+  return path.string();
+}
+
+struct Pipeline {
+  explicit Pipeline(const std::string& db, int workers = 2)
+      : transport("memq://"), domain(MakeDomain({{"name", "navigation"}})) {
+    Recorder::Options recorder_options;
+    recorder_options.db_path = db;
+    recorder = std::make_unique<Recorder>(transport, recorder_options);
+    sampler = std::make_unique<BeliefSamplerService>(transport, BeliefSamplerService::Options());
+    collector = std::make_unique<PreferenceCollector>(transport, PreferenceCollector::Options());
+    for (int i = 0; i < workers; ++i) {
+      PlannerWorker::Options o;
+      o.worker_id = "worker-" + std::to_string(i);
+      planner_workers.push_back(std::make_unique<PlannerWorker>(transport, *domain, o));
+    }
+    RemotePlanningBackend::Options b;
+    b.domain = domain->name();
+    backend = std::make_unique<RemotePlanningBackend>(transport, b);
+    transport.Start();
+  }
+  ~Pipeline() { transport.Stop(); }
+
+  SessionConfig Config(const std::string& session_id, int rounds, const std::string& method) {
+    SessionFlags flags;
+    flags.rounds = rounds;
+    flags.method = method;
+    flags.session_id = session_id;
+    return SessionConfigFromFlags(flags, {{"name", "navigation"}}, *domain);
+  }
+
+  LcmTransport transport;
+  std::unique_ptr<Domain> domain;
+  std::unique_ptr<Recorder> recorder;
+  std::unique_ptr<BeliefSamplerService> sampler;
+  std::unique_ptr<PreferenceCollector> collector;
+  std::vector<std::unique_ptr<PlannerWorker>> planner_workers;
+  std::unique_ptr<RemotePlanningBackend> backend;
+};
+
+TEST(PipelineTest, TenRoundCredSessionIsRecordedAndLearns) {
+  const std::string db = TempDb("ten-rounds.db");
+  std::vector<Designer::RoundReport> reports;
+  {
+    Pipeline p(db);
+    Designer::Options options;
+    options.config = p.Config("pipeline-ten", 10, "CRED");
+    Designer designer(p.transport, *p.domain, *p.backend, options);
+    designer.Start();
+    const Designer::Summary summary = designer.Wait(600000);
+    ASSERT_TRUE(summary.completed) << summary.error;
+    reports = summary.rounds;
+    // Let the recorder commit the last round before the services stop.
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  }
+  ASSERT_EQ(reports.size(), 10u);
+  const SessionStore store = SessionStore::Open(db);
+  const auto session = store.LoadSession("pipeline-ten");
+  ASSERT_TRUE(session.has_value());
+  EXPECT_EQ(session->domain, "navigation");
+  EXPECT_EQ(session->method, "CRED");
+  ASSERT_TRUE(session->true_w.has_value());
+  EXPECT_EQ(session->status, SessionStatus::kCompleted);
+  const auto rounds = store.LoadRounds("pipeline-ten");
+  ASSERT_EQ(rounds.size(), 10u);
+  for (size_t i = 0; i < rounds.size(); ++i) {
+    const RoundRecord& r = rounds[i];
+    EXPECT_EQ(r.round, static_cast<int>(i) + 1);
+    EXPECT_EQ(r.theta.size(), 6);
+    ASSERT_TRUE(r.accuracy.has_value());
+    // What the designer published is what was stored.
+    EXPECT_DOUBLE_EQ(*r.accuracy, *reports[i].accuracy);
+    EXPECT_EQ(r.answer, reports[i].answer);
+    EXPECT_NEAR(r.info_gain, reports[i].query.info_gain, 1e-12);
+    EXPECT_GT(r.info_gain, 0.0);
+    EXPECT_LE(r.info_gain, 1.0);
+    EXPECT_GT(r.wall_ms, 0.0);
+  }
+  EXPECT_GT(*rounds.back().accuracy, *rounds.front().accuracy);
+  EXPECT_GT(*rounds.back().accuracy, 0.8);
+  EXPECT_FALSE(store.LoadMessages("pipeline-ten").empty());
+  EXPECT_EQ(store.CheckIntegrity(), "");
+}
+
+}  // namespace
+}  // namespace cred

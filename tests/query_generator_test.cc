@@ -1,0 +1,131 @@
+// Every method of the paper builds a valid query on the real navigation
+// domain, through the in-process planning backend.
+
+#include "common/query_generator.h"
+
+#include <gtest/gtest.h>
+
+#include "common/belief.h"
+#include "common/check.h"
+#include "common/users.h"
+#include "domains/registry.h"
+
+namespace cred {
+namespace {
+
+class QueryGeneratorTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    domain_ = MakeDomain({{"name", "navigation"}}).release();
+    backend_ = new LocalPlanningBackend(*domain_);
+  }
+  static void TearDownTestSuite() {
+    delete backend_;
+    delete domain_;
+  }
+  // The belief after a few answers of the user-study user on random pairs.
+  static Belief SomeBelief() {
+    const int d = domain_->feature_dim();
+    BeliefSampler::Options options;
+    options.num_samples = 500;
+    SimulatedUser::Options user;
+    user.w = domain_->user_study_weights();
+    SimulatedUser simulated(user);
+    std::mt19937_64 rng(3);
+    std::normal_distribution<double> normal;
+    std::vector<Preference> answers;
+    for (int i = 0; i < 3; ++i) {
+      Preference p;
+      p.phi_a = Eigen::VectorXd::NullaryExpr(d, [&] { return normal(rng); });
+      p.phi_b = Eigen::VectorXd::NullaryExpr(d, [&] { return normal(rng); });
+      p.answer = simulated.Choose(p.phi_a, p.phi_b);
+      answers.push_back(p);
+    }
+    return BeliefSampler(options).Sample(d, answers);
+  }
+  static QueryGenerator::Options Small(Method method) {
+    QueryGenerator::Options o;
+    o.method = method;
+    o.environment_evaluations = 8;
+    o.seed = 11;
+    return o;
+  }
+  static Domain* domain_;
+  static LocalPlanningBackend* backend_;
+};
+Domain* QueryGeneratorTest::domain_ = nullptr;
+LocalPlanningBackend* QueryGeneratorTest::backend_ = nullptr;
+
+TEST_F(QueryGeneratorTest, EveryMethodProducesAValidQuery) {
+  const Belief belief = SomeBelief();
+  for (Method method : AllMethods()) {
+    SCOPED_TRACE(MethodName(method));
+    QueryGenerator generator(*domain_, *backend_, Small(method));
+    const Query q = generator.Generate(belief, 1);
+    EXPECT_EQ(q.method, method);
+    EXPECT_TRUE(domain_->parameter_space().Contains(q.theta));
+    EXPECT_EQ(q.a.features.size(), domain_->feature_dim());
+    EXPECT_EQ(q.b.features.size(), domain_->feature_dim());
+    EXPECT_GE(q.info_gain, 0.0);
+    EXPECT_LE(q.info_gain, 1.0 + 1e-12);
+    if (TrajectoryStrategyOf(method) != TrajectoryStrategy::kRandomRollouts) {
+      EXPECT_TRUE(q.a.reached_goal && q.b.reached_goal);
+    }
+    const bool fixed = EnvironmentStrategyOf(method) == EnvironmentStrategy::kFixed;
+    EXPECT_EQ(q.environments_evaluated, fixed ? 1 : 8);
+    if (fixed) {
+      EXPECT_EQ(q.theta, domain_->default_theta());
+    }
+    // Same planner budget per round, except CR's deterministic plans.
+    EXPECT_EQ(q.trajectories_generated, method == Method::kCr ? 10 : 80);
+  }
+}
+
+TEST_F(QueryGeneratorTest, CounterfactualQueriesAreInformative) {
+  const Belief belief = SomeBelief();
+  QueryGenerator cred(*domain_, *backend_, Small(Method::kCred));
+  const Query q = cred.Generate(belief, 1);
+  EXPECT_GT(q.info_gain, 0.05);
+  EXPECT_NE(q.a.features, q.b.features);
+}
+
+TEST_F(QueryGeneratorTest, SameSeedAndRoundGiveTheSameQuery) {
+  const Belief belief = SomeBelief();
+  for (Method method : {Method::kCred, Method::kRrDr, Method::kMbp}) {
+    SCOPED_TRACE(MethodName(method));
+    QueryGenerator g1(*domain_, *backend_, Small(method));
+    QueryGenerator g2(*domain_, *backend_, Small(method));
+    const Query q1 = g1.Generate(belief, 2);
+    const Query q2 = g2.Generate(belief, 2);
+    EXPECT_EQ(q1.theta, q2.theta);
+    EXPECT_EQ(q1.a.features, q2.a.features);
+    EXPECT_EQ(q1.b.features, q2.b.features);
+    EXPECT_EQ(q1.info_gain, q2.info_gain);
+  }
+}
+
+TEST_F(QueryGeneratorTest, RejectsABeliefOfTheWrongDimension) {
+  QueryGenerator generator(*domain_, *backend_, Small(Method::kCred));
+  Belief wrong;
+  wrong.samples = Eigen::MatrixXd::Zero(10, 3);
+  wrong.mean = Eigen::VectorXd::Zero(3);
+  EXPECT_THROW(generator.Generate(wrong, 1), InvalidArgument);
+  EXPECT_THROW(generator.Generate(SomeBelief(), 0), InvalidArgument);
+}
+
+TEST(QueryGeneratorOptionsTest, RejectsBadOptions) {
+  const auto domain = MakeDomain({{"name", "navigation"}});
+  LocalPlanningBackend backend(*domain);
+  QueryGenerator::Options o;
+  o.num_diverse_weights = 1;
+  EXPECT_THROW(QueryGenerator(*domain, backend, o), InvalidArgument);
+  o = {};
+  o.environment_evaluations = 0;
+  EXPECT_THROW(QueryGenerator(*domain, backend, o), InvalidArgument);
+  o = {};
+  o.epsilon = 1.5;
+  EXPECT_THROW(QueryGenerator(*domain, backend, o), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace cred
