@@ -98,6 +98,10 @@ void AddSessionFlags(CLI::App& app, SessionFlags* f) {
       ->check(CLI::Range(2, 20000));
   app.add_option("--diverse", f->diverse, "Diverse weights M planned per environment (default 10)")
       ->check(CLI::Range(2, 512));
+  app.add_option("--beta", f->beta,
+                 "Rationality β of the Boltzmann likelihood the belief and the information gain "
+                 "assume (default 1)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--evaluations", f->evaluations,
                  "Environments evaluated per round by BO / randomisation (default 30)")
       ->check(CLI::Range(1, 1000));
@@ -117,6 +121,7 @@ SessionConfig SessionConfigFromFlags(const SessionFlags& f, const nlohmann::json
   }
   if (f.evaluations > 0) c.generator.environment_evaluations = f.evaluations;
   if (f.samples > 0) c.belief.num_samples = f.samples;
+  if (f.beta > 0) c.belief.beta = f.beta;
   c.generator.beta = c.belief.beta;
   if (f.user == "terminal") {
     c.user.kind = UserConfig::Kind::kTerminal;

@@ -41,6 +41,7 @@ struct SessionFlags {
   int samples = 0;                  // belief samples S; 0: default
   int diverse = 0;                  // M; 0: default
   int evaluations = 0;              // environments per round; 0: default
+  double beta = 0.0;                // the belief's likelihood β; 0: default
 };
 void AddSessionFlags(CLI::App& app, SessionFlags* flags);
 // The full session config; resolves the simulated user's w on `domain`.

@@ -149,7 +149,12 @@ void NavigationDomain::Initialise() {
   planner_ = std::make_unique<ValueIterationPlanner>(graph_, start, goal, planner_options);
 
   feature_names_ = {"length"};
-  for (const TerrainType& t : terrains.types) feature_names_.push_back(t.name);
+  terrain_feature_.assign(terrains.size(), -1);
+  for (int t = 0; t < terrains.size(); ++t) {
+    if (!terrains.types[t].reported) continue;
+    terrain_feature_[t] = static_cast<int>(feature_names_.size());
+    feature_names_.push_back(terrains.types[t].name);
+  }
   edge_length_.resize(graph_.num_edges());
   edge_segment_.resize(graph_.num_edges());
   for (int e = 0; e < graph_.num_edges(); ++e) {
@@ -225,8 +230,10 @@ std::vector<double> NavigationDomain::EdgeRewards(const Environment& env, const 
   CheckWeights(w);
   const std::vector<uint8_t>& terrain = Cast(env).segment_terrain();
   std::vector<double> reward(edge_length_.size());
-  for (size_t e = 0; e < reward.size(); ++e)
-    reward[e] = edge_length_[e] * (w[0] + w[1 + terrain[edge_segment_[e]]]);
+  for (size_t e = 0; e < reward.size(); ++e) {
+    const int f = terrain_feature_[terrain[edge_segment_[e]]];
+    reward[e] = edge_length_[e] * (w[0] + (f >= 0 ? w[f] : 0.0));
+  }
   return reward;
 }
 
@@ -242,7 +249,7 @@ Trajectory NavigationDomain::RouteTrajectory(const Environment& env, const std::
                    "edge " << e << " does not continue the walk at node " << graph_.nodes[node].id);
     const StreetEdge& edge = graph_.edges[e];
     t.features[0] += edge_length_[e];
-    t.features[1 + terrain[edge.segment]] += edge_length_[e];
+    if (const int f = terrain_feature_[terrain[edge.segment]]; f >= 0) t.features[f] += edge_length_[e];
     const std::vector<Eigen::Vector2d>& points = segment_points_[edge.segment];
     if (edge.reversed) {
       t.path.insert(t.path.end(), points.rbegin() + 1, points.rend());
@@ -383,18 +390,18 @@ std::string NavigationDomain::DrawSvg(const Environment& env,
 
 Eigen::VectorXd NavigationDomain::user_study_weights() const {
   for (const TerrainType& t : options_.terrain_set.types)
-    if (std::isnan(StudyWeight(t.name))) return {};
+    if (t.reported && std::isnan(StudyWeight(t.name))) return {};
   return UserStudyWeights(options_.terrain_set);
 }
 
 Eigen::VectorXd NavigationDomain::UserStudyWeights(const TerrainSet& set) {
-  Eigen::VectorXd w(set.size() + 1);
-  w[0] = -1.0;
-  for (int t = 0; t < set.size(); ++t) {
-    w[1 + t] = StudyWeight(set.types[t].name);
-    CRED_CHECK_ARG(!std::isnan(w[1 + t]), "the user study has no weight for terrain '" << set.types[t].name << "'");
+  std::vector<double> w = {-1.0};
+  for (const TerrainType& t : set.types) {
+    if (!t.reported) continue;  // its cost is the length weight's alone
+    w.push_back(StudyWeight(t.name));
+    CRED_CHECK_ARG(!std::isnan(w.back()), "the user study has no weight for terrain '" << t.name << "'");
   }
-  return w.normalized();
+  return Eigen::Map<const Eigen::VectorXd>(w.data(), static_cast<Eigen::Index>(w.size())).normalized();
 }
 
 }  // namespace cred

@@ -2,10 +2,14 @@
 // The navigation domain (DESIGN.md §6): a delivery robot on OpenStreetMap
 // streets.
 //
-// Features Φ = [length, distance on terrain 0, ..., distance on terrain T−1],
-// each divided by L₀, the length of the default start→goal shortest path of
-// the map (a constant of the domain instance, not of θ), so the shortest route
-// has length 1 and terrain distances sum to the length.
+// Features Φ = [length, distance on each reported terrain], each divided by
+// L₀, the length of the default start→goal shortest path of the map (a
+// constant of the domain instance, not of θ), so the shortest route has length
+// 1 and the distances on all terrains, reported or not, sum to the length. The
+// default terrain set reports paved, grass, asphalt and concrete and leaves
+// brick unreported (its distance is the remainder), which gives the paper's
+// five features [length, paved, grass, asphalt, concrete] without the exact
+// collinearity of the length with the terrain distances.
 //
 // θ ∈ [0,1]^K: the default shortest path is cut into K consecutive stretches
 // of about equal length (each at least one street segment); θ_k gives every
@@ -120,7 +124,7 @@ class NavigationDomain : public Domain {
                       const std::vector<const Trajectory*>& trajectories) const override;
 
   // The user-study ground truth, normalised: length −1, paved −0.1, grass −2,
-  // asphalt −5, concrete −0.1; brick (not in the paper) −0.1 like paved.
+  // asphalt −5, concrete −0.1; brick, when reported (not in the paper), −0.1.
   // Throws InvalidArgument for a terrain set with other names.
   static Eigen::VectorXd UserStudyWeights(const TerrainSet& set);
 
@@ -160,6 +164,7 @@ class NavigationDomain : public Domain {
   Eigen::VectorXd default_theta_;
   std::vector<double> edge_length_;      // per edge, metres / L₀
   std::vector<int> edge_segment_;
+  std::vector<int> terrain_feature_;     // per terrain: its feature column, or -1 (unreported)
   LatLon projection_origin_;
   std::vector<std::vector<Eigen::Vector2d>> segment_points_;  // projected geometry, metres
   mutable std::once_flag ranges_once_;

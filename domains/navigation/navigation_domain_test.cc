@@ -45,7 +45,8 @@ Eigen::VectorXd UniformTheta(const NavigationDomain& d, int terrain) {
 }
 
 // A trajectory is a walk along graph edges from the start, within H steps,
-// that stops once it reaches the goal, with terrain distances summing to the length.
+// that stops once it reaches the goal, with terrain distances summing to the
+// length (with an unreported terrain, the reported ones sum to at most it).
 void ExpectValidWalk(const NavigationDomain& d, const Trajectory& t) {
   const StreetGraph& g = d.graph();
   ASSERT_FALSE(t.states.empty());
@@ -62,7 +63,12 @@ void ExpectValidWalk(const NavigationDomain& d, const Trajectory& t) {
   EXPECT_EQ(t.reached_goal, t.states.back() == g.nodes[d.goal_node()].id);
   EXPECT_EQ(t.note.empty(), t.reached_goal);
   ASSERT_EQ(t.features.size(), d.feature_dim());
-  EXPECT_NEAR(t.features.tail(d.feature_dim() - 1).sum(), t.features[0], 1e-12);
+  const bool all_reported = d.feature_dim() == d.terrain_set().size() + 1;
+  if (all_reported) {
+    EXPECT_NEAR(t.features.tail(d.feature_dim() - 1).sum(), t.features[0], 1e-12);
+  } else {
+    EXPECT_LE(t.features.tail(d.feature_dim() - 1).sum(), t.features[0] + 1e-12);
+  }
   EXPECT_GE(t.features.minCoeff(), 0.0);
   EXPECT_GE(t.path.size(), t.states.size());
 }
@@ -200,7 +206,7 @@ TEST(NavigationDomain, ThetaSetsTheTerrainOfTheShortestPath) {
     const Eigen::VectorXd phi = d.RouteTrajectory(*env, d.default_shortest_path()).features;
     Eigen::VectorXd expected = Eigen::VectorXd::Zero(d.feature_dim());
     expected[0] = 1.0;  // the shortest path is the length unit
-    expected[1 + t] = 1.0;
+    if (d.terrain_set().types[t].reported) expected[1 + t] = 1.0;  // else: length only
     EXPECT_TRUE(phi.isApprox(expected, 1e-12)) << phi.transpose();
     // Off the path, the base terrain stays.
     const auto& terrain = static_cast<const NavigationEnvironment&>(*env).segment_terrain();
@@ -276,12 +282,16 @@ TEST(NavigationDomain, PenalisingAsphaltAvoidsIt) {
 }
 
 TEST(NavigationDomain, TrajectoriesAreWalksWhoseTerrainsSumToTheLength) {
-  const NavigationDomain& d = DefaultDomain();
+  // With every terrain reported (the "full" set) the sum is exact.
+  NavigationDomain::Options options = Defaults();
+  options.terrain_set = FullTerrainSet();
+  const NavigationDomain d(options);
+  ASSERT_EQ(d.feature_dim(), 6);
   SplitMix64 rng(4);
   for (int i = 0; i < 20; ++i) {
-    Eigen::VectorXd theta(6), w(5);
+    Eigen::VectorXd theta(6), w(6);
     for (int k = 0; k < 6; ++k) theta[k] = rng.Uniform();
-    for (int c = 0; c < 5; ++c) w[c] = rng.Normal();
+    for (int c = 0; c < 6; ++c) w[c] = rng.Normal();
     const auto env = d.MakeEnvironment(theta);
     const Trajectory plan = d.Plan(*env, w);
     ExpectValidWalk(d, plan);

@@ -264,8 +264,11 @@ TEST(SyntheticCity, RejectsBadOptions) {
 
 TEST(TerrainSet, MapsOsmSurfaces) {
   const TerrainSet d = DefaultTerrainSet(), full = FullTerrainSet();
-  ASSERT_EQ(d.size(), 4);
+  ASSERT_EQ(d.size(), 5);
   ASSERT_EQ(full.size(), 5);
+  // Brick is on the map in both sets but a feature only in "full".
+  EXPECT_FALSE(d.types[4].reported);
+  EXPECT_TRUE(full.types[4].reported);
   auto name = [](const TerrainSet& set, const std::string& surface) {
     const int t = set.FromOsmSurface(surface);
     return t < 0 ? std::string("-") : set.types[t].name;
@@ -275,7 +278,7 @@ TEST(TerrainSet, MapsOsmSurfaces) {
   EXPECT_EQ(name(d, "concrete:plates"), "concrete");
   EXPECT_EQ(name(d, "grass_paver"), "grass");
   EXPECT_EQ(name(d, "gravel"), "grass");
-  EXPECT_EQ(name(d, "paving_stones"), "paved");
+  EXPECT_EQ(name(d, "paving_stones"), "brick");
   EXPECT_EQ(name(full, "paving_stones"), "brick");
   EXPECT_EQ(name(full, "sett"), "brick");
   EXPECT_EQ(name(d, ""), "-");
@@ -287,10 +290,10 @@ TEST(TerrainSet, MapsOsmSurfaces) {
 TEST(TerrainSet, ThetaIntervals) {
   const TerrainSet d = DefaultTerrainSet();
   EXPECT_EQ(d.FromTheta(0.0), 0);
-  EXPECT_EQ(d.FromTheta(0.2499), 0);
-  EXPECT_EQ(d.FromTheta(0.25), 1);
-  EXPECT_EQ(d.FromTheta(0.74), 2);
-  EXPECT_EQ(d.FromTheta(1.0), 3);
+  EXPECT_EQ(d.FromTheta(0.1999), 0);
+  EXPECT_EQ(d.FromTheta(0.2), 1);
+  EXPECT_EQ(d.FromTheta(0.79), 3);
+  EXPECT_EQ(d.FromTheta(1.0), 4);
   for (int t = 0; t < d.size(); ++t) EXPECT_EQ(d.FromTheta(d.ThetaOf(t)), t);
   EXPECT_THROW(d.FromTheta(1.01), InvalidArgument);
   EXPECT_THROW(d.FromTheta(std::nan("")), InvalidArgument);

@@ -19,11 +19,6 @@ const std::vector<std::string> kSoft = {"grass",  "grass_paver", "unpaved", "gro
 const std::vector<std::string> kBrickLike = {"paving_stones", "sett", "cobblestone",
                                              "unhewn_cobblestone", "bricks", "brick"};
 
-std::vector<std::string> Join(std::vector<std::string> a, const std::vector<std::string>& b) {
-  a.insert(a.end(), b.begin(), b.end());
-  return a;
-}
-
 }  // namespace
 
 int TerrainSet::FromOsmSurface(const std::string& surface) const {
@@ -49,10 +44,11 @@ double TerrainSet::ThetaOf(int terrain) const {
 
 TerrainSet DefaultTerrainSet() {
   return {"default",
-          {{"paved", Join(kPaved, kBrickLike), 0.35, "#9e9e9e"},
+          {{"paved", kPaved, 0.3, "#9e9e9e"},
            {"grass", kSoft, 0.15, "#4caf50"},
-           {"asphalt", kAsphalt, 0.35, "#37474f"},
-           {"concrete", kConcrete, 0.15, "#d7b56d"}}};
+           {"asphalt", kAsphalt, 0.3, "#37474f"},
+           {"concrete", kConcrete, 0.15, "#d7b56d"},
+           {"brick", kBrickLike, 0.1, "#b7472a", /*reported=*/false}}};
 }
 
 TerrainSet FullTerrainSet() {

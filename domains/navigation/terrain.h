@@ -16,6 +16,12 @@ struct TerrainType {
   std::vector<std::string> osm_surfaces;  // surface= values that mean this terrain
   double base_probability = 0.0;          // share of untagged ways given this terrain
   std::string colour;                     // SVG colour of its streets
+  // false: the distance on this terrain is not a feature of its own; it is
+  // what remains of the length. One unreported terrain keeps the features
+  // free of the exact collinearity length = Σ terrain distances, under which
+  // adding c to the length weight and −c to every terrain weight would give
+  // the same reward on every route (so no answer could tell them apart).
+  bool reported = true;
 };
 
 struct TerrainSet {
