@@ -169,6 +169,9 @@ Eigen::VectorXd BayesianOptimizer::MaximizeAcquisition(
       new NegativeUpperConfidenceBound(&gp, options_.kappa));
   ceres::GradientProblemSolver::Options solver_options;
   solver_options.line_search_direction_type = ceres::LBFGS;
+  // Flat stretches of the acquisition degenerate the cubic step interpolation
+  // (and make Ceres log a warning per step); bisection is as accurate here.
+  solver_options.line_search_interpolation_type = ceres::BISECTION;
   solver_options.logging_type = ceres::SILENT;
   solver_options.max_num_iterations = options_.max_lbfgs_iterations;
   for (int s = 0; s < starts; ++s) {

@@ -9,6 +9,15 @@ foreach(test_source ${cred_integration_tests})
   target_link_libraries(cred_${test_name} PRIVATE cred_services cred_domains GTest::gtest GTest::gtest_main)
   target_compile_definitions(cred_${test_name} PRIVATE
     CRED_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CRED_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  add_test(NAME cred_${test_name} COMMAND cred_${test_name})
+  if(test_name STREQUAL "multiprocess_test")
+    # udpm only inside a private network namespace; needs the service executables.
+    add_dependencies(cred_${test_name} cred cred-recorder cred-belief-sampler
+                     cred-preference-collector cred-planner-worker)
+    add_test(NAME cred_${test_name}
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh $<TARGET_FILE:cred_${test_name}>)
+    set_tests_properties(cred_${test_name} PROPERTIES SKIP_RETURN_CODE 77)
+  else()
+    add_test(NAME cred_${test_name} COMMAND cred_${test_name})
+  endif()
   set_tests_properties(cred_${test_name} PROPERTIES TIMEOUT 900)
 endforeach()

@@ -53,8 +53,10 @@ struct Pipeline {
   }
   ~Pipeline() { transport.Stop(); }
 
-  SessionConfig Config(const std::string& session_id, int rounds, const std::string& method) {
+  SessionConfig Config(const std::string& session_id, int rounds, const std::string& method,
+                       uint64_t seed = 1) {
     SessionFlags flags;
+    flags.seed = seed;
     flags.rounds = rounds;
     flags.method = method;
     flags.session_id = session_id;
@@ -111,7 +113,73 @@ TEST(PipelineTest, TenRoundCredSessionIsRecordedAndLearns) {
   EXPECT_GT(*rounds.back().accuracy, *rounds.front().accuracy);
   EXPECT_GT(*rounds.back().accuracy, 0.8);
   EXPECT_FALSE(store.LoadMessages("pipeline-ten").empty());
-  EXPECT_EQ(store.CheckIntegrity(), "");
+  EXPECT_EQ(store.CheckIntegrity(), "ok");
+}
+
+// Garbage, foreign and malformed messages arrive on every channel while a
+// session runs: each is rejected with a reason, nothing crashes, and the
+// session completes with every round recorded.
+TEST(PipelineTest, MalformedAndForeignMessagesAreRejectedWithoutACrash) {
+  const std::string db = TempDb("hostile.db");
+  Pipeline p(db);
+  Designer::Options options;
+  options.config = p.Config("pipeline-hostile", 4, "CR");
+  Designer designer(p.transport, *p.domain, *p.backend, options);
+  const int64_t errors_before = p.transport.errors_reported();
+  HeaderStamper intruder("intruder");
+  auto hostile = [&](int round) {
+    // Bytes that decode as nothing.
+    const uint8_t junk[] = {0xde, 0xad, 0xbe, 0xef, 0x01, 0x02};
+    for (const char* channel : channels::kAll) p.transport.Publish(channel, junk, sizeof junk);
+    // A well-formed answer of another session, and one with an answer code of 7.
+    preference_t foreign{};
+    foreign.header = intruder.Make("someone-else", round);
+    foreign.answer = preference_t::PREFER_A;
+    foreign.source = "intruder";
+    p.transport.Publish(channels::kPreference, foreign);
+    preference_t bad_code = foreign;
+    bad_code.header = intruder.Make("pipeline-hostile", round);
+    bad_code.answer = 7;
+    p.transport.Publish(channels::kPreference, bad_code);
+    // A belief of the wrong dimension with NaN, for this session.
+    belief_t bad_belief{};
+    bad_belief.header = intruder.Make("pipeline-hostile", round + 1);
+    bad_belief.num_samples = 2;
+    bad_belief.dim = 3;
+    bad_belief.samples = {{0.1f, NAN, 0.0f}, {0.0f, 0.0f, 0.0f}};
+    bad_belief.mean = {0.0, 0.0, 0.0};
+    bad_belief.num_answers = round;
+    p.transport.Publish(channels::kBelief, bad_belief);
+    // A plan request of the wrong dimension addressed to a real worker.
+    plan_request_t bad_request{};
+    bad_request.header = intruder.Make("pipeline-hostile", round);
+    bad_request.request_id = 999999;
+    bad_request.worker_id = "worker-0";
+    bad_request.domain = "navigation";
+    bad_request.theta_dim = 2;
+    bad_request.theta = {0.5, 0.5};
+    bad_request.num_weights = 1;
+    bad_request.dim = 5;
+    bad_request.weights = {{-1, 0, 0, 0, 0}};
+    p.transport.Publish(channels::kPlanRequest, bad_request);
+  };
+  hostile(0);
+  designer.Start();
+  for (int i = 1; i <= 3; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    hostile(i);
+  }
+  const Designer::Summary summary = designer.Wait(300000);
+  ASSERT_TRUE(summary.completed) << summary.error;
+  EXPECT_EQ(summary.rounds.size(), 4u);
+  EXPECT_GT(p.transport.errors_reported(), errors_before);  // the junk bytes
+  EXPECT_GT(p.planner_workers[0]->requests_rejected(), 0);
+  EXPECT_GT(p.collector->rejected() + p.sampler->rejected() + designer.rejected(), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  p.recorder->Flush();
+  const SessionStore store = SessionStore::Open(db);
+  EXPECT_EQ(store.LoadRounds("pipeline-hostile").size(), 4u);
+  EXPECT_EQ(store.CheckIntegrity(), "ok");
 }
 
 }  // namespace
