@@ -40,8 +40,9 @@ void AddDomainFlags(CLI::App& app, DomainFlags* f) {
   app.add_option("--start", f->start, "navigation: start, OSM node id or lat,lon");
   app.add_option("--goal", f->goal, "navigation: goal, OSM node id or lat,lon");
   app.add_option("--terrain-set", f->terrain_set,
-                 "navigation: terrain types, 'default' (paved, grass, asphalt, concrete) or "
-                 "'full' (adds brick)");
+                 "navigation: terrain types, 'default' (paved, grass, asphalt, concrete as "
+                 "features; brick on the map, its distance implied by the length) or 'full' "
+                 "(brick a feature too)");
   app.add_option("--segments", f->segments,
                  "navigation: stretches of the shortest path that θ re-surfaces (default 6)");
   app.add_option("--domain-config", f->config_json,

@@ -53,12 +53,16 @@ struct RunFlags {
   std::string transport_kind = "memq";
   std::string db = "cred-session.db";
   int workers = 0;
+  std::string planner = "workers";
   bool quiet = false;
 };
 
 int Run(const RunFlags& flags) {
   if (flags.quiet) spdlog::set_level(spdlog::level::warn);
   const bool in_process = flags.transport_kind == "memq";
+  const bool local_planner = flags.planner == "local";
+  CRED_CHECK_ARG(in_process || !local_planner,
+                 "--planner local plans in this process and needs --transport memq");
   const nlohmann::json domain_config = DomainConfigFromFlags(flags.domain);
   std::printf("Loading %s domain...\n", domain_config["name"].get<std::string>().c_str());
   std::fflush(stdout);
@@ -90,7 +94,7 @@ int Run(const RunFlags& flags) {
       collector_options.mode = PreferenceCollector::Options::Mode::kTerminal;
     }
     collector = std::make_unique<PreferenceCollector>(transport, collector_options);
-    for (int i = 0; i < workers; ++i) {
+    for (int i = 0; i < workers && !local_planner; ++i) {
       PlannerWorker::Options worker_options;
       worker_options.worker_id = "worker-" + std::to_string(i);
       planner_workers.push_back(std::make_unique<PlannerWorker>(transport, *domain, worker_options));
@@ -98,7 +102,12 @@ int Run(const RunFlags& flags) {
   }
   RemotePlanningBackend::Options backend_options;
   backend_options.domain = domain->name();
-  RemotePlanningBackend backend(transport, backend_options);
+  RemotePlanningBackend remote(transport, backend_options);
+  LocalPlanningBackend::Options local_options;
+  local_options.num_threads = workers;
+  std::unique_ptr<LocalPlanningBackend> local;
+  if (local_planner) local = std::make_unique<LocalPlanningBackend>(*domain, local_options);
+  PlanningBackend& backend = local ? static_cast<PlanningBackend&>(*local) : remote;
   Designer::Options designer_options;
   designer_options.config = config;
   Designer designer(transport, *domain, backend, designer_options, PrintRound);
@@ -108,12 +117,15 @@ int Run(const RunFlags& flags) {
               MethodName(config.generator.method).c_str(), domain->name().c_str(), config.rounds,
               config.user.preset.c_str(),
               config.user.w.size() ? (" w = " + FormatVector(config.user.w)).c_str() : "",
-              in_process ? ("in one process, " + std::to_string(workers) + " planner workers").c_str()
-                         : ("over " + url).c_str());
+              !in_process     ? ("over " + url).c_str()
+              : local_planner ? ("in one process, planning on " + std::to_string(workers) +
+                                 " local threads").c_str()
+                              : ("in one process, " + std::to_string(workers) +
+                                 " planner workers").c_str());
   if (!in_process) {
     std::printf("Waiting for planner workers...\n");
     std::fflush(stdout);
-    if (!backend.WaitForWorkers(std::max(1, flags.workers), 30000)) {
+    if (!remote.WaitForWorkers(std::max(1, flags.workers), 30000)) {
       std::fprintf(stderr, "cred run: no planner worker announced itself within 30 s on %s\n",
                    url.c_str());
       return 1;
@@ -174,6 +186,12 @@ int main(int argc, char** argv) {
                       "memq: planner workers started in this process (default: one per core); "
                       "udpm: workers to wait for before starting")
       ->check(CLI::Range(1, 256));
+  run_cmd->add_option("--planner", run.planner,
+                      "memq only: 'workers' plans on planner-worker services over LCM; 'local' "
+                      "plans on threads of the designer, with no plan messages (the baseline of "
+                      "tools/bench-pipeline.sh)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"workers", "local"}));
   run_cmd->add_flag("--quiet", run.quiet, "Only warnings and errors from the services");
   try {
     app.parse(argc, argv);
