@@ -74,8 +74,9 @@ int main(int argc, char** argv) {
                                    "position of all intersections");
   app.add_option("--goal", goal, "goal: OSM node id or LAT,LON; default: the intersection farthest "
                                  "from the start");
-  app.add_option("--terrain-set", terrain_set, "terrain set: default (paved, grass, asphalt, concrete) "
-                                               "or full (+ brick)")
+  app.add_option("--terrain-set", terrain_set, "terrain set: default (features paved, grass, asphalt, "
+                                               "concrete; brick on the map, implied by the length) "
+                                               "or full (brick a feature too)")
       ->check(CLI::IsMember({"default", "full"}))
       ->capture_default_str();
   app.add_option("--terrain-seed", terrain_seed, "seed of the base terrain of untagged streets")
