@@ -7,3 +7,12 @@ target_link_libraries(cred-draw PRIVATE cred_navigation CLI11::CLI11)
 # cred: the front end (`cred run`).
 add_executable(cred cred.cc)
 target_link_libraries(cred PRIVATE cred_services cred_domains CLI11::CLI11)
+
+# cred-experiment: every method x simulated user x seed, in parallel, into a
+# SQLite results file and a CSV (common/session_runner.h).
+add_executable(cred-experiment cred_experiment.cc)
+target_link_libraries(cred-experiment PRIVATE cred_services cred_domains CLI11::CLI11 Threads::Threads)
+
+# cred-report: figures (gnuplot, PNG + SVG) and a table from cred-experiment's CSV.
+add_executable(cred-report cred_report.cc)
+target_link_libraries(cred-report PRIVATE cred_common CLI11::CLI11)
