@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "common/check.h"
+#include "domains/lunar_lander/lunar_lander_domain.h"
 #include "domains/navigation/navigation_domain.h"
 
 namespace cred {
@@ -45,10 +46,34 @@ std::unique_ptr<Domain> MakeNavigation(const nlohmann::json& config) {
   return std::make_unique<NavigationDomain>(options);
 }
 
+std::unique_ptr<Domain> MakeLunarLander(const nlohmann::json& config) {
+  static const std::vector<std::string> kKeys = {"name",           "seed",           "turbulence_power",
+                                                 "default_wind_power", "cem_iterations", "cem_population",
+                                                 "cem_elites"};
+  for (auto it = config.begin(); it != config.end(); ++it) {
+    CRED_CHECK_ARG(std::find(kKeys.begin(), kKeys.end(), it.key()) != kKeys.end(),
+                   "unknown lunar-lander config key '" << it.key() << "'");
+  }
+  LunarLanderDomain::Options options;
+  try {
+    if (config.contains("seed")) options.seed = config.at("seed").get<uint64_t>();
+    if (config.contains("turbulence_power"))
+      options.turbulence_power = config.at("turbulence_power").get<double>();
+    if (config.contains("default_wind_power"))
+      options.default_wind_power = config.at("default_wind_power").get<double>();
+    if (config.contains("cem_iterations")) options.planner.iterations = config.at("cem_iterations").get<int>();
+    if (config.contains("cem_population")) options.planner.population = config.at("cem_population").get<int>();
+    if (config.contains("cem_elites")) options.planner.elites = config.at("cem_elites").get<int>();
+  } catch (const nlohmann::json::exception& e) {
+    CRED_CHECK_ARG(false, "bad lunar-lander config " << config.dump() << ": " << e.what());
+  }
+  return std::make_unique<LunarLanderDomain>(options);
+}
+
 }  // namespace
 
 const std::vector<std::string>& DomainNames() {
-  static const std::vector<std::string> kNames = {"navigation"};
+  static const std::vector<std::string> kNames = {"navigation", "lunar-lander"};
   return kNames;
 }
 
@@ -59,6 +84,16 @@ nlohmann::json DefaultDomainConfig(const std::string& name) {
             {"terrain_set", d.terrain_set.name}, {"segments", d.num_segments},
             {"terrain_seed", d.base_terrain_seed}, {"gamma", d.gamma},
             {"horizon", d.horizon}};
+  }
+  if (name == "lunar-lander") {
+    const LunarLanderDomain::Options d;
+    return {{"name", "lunar-lander"},
+            {"seed", d.seed},
+            {"turbulence_power", d.turbulence_power},
+            {"default_wind_power", d.default_wind_power},
+            {"cem_iterations", d.planner.iterations},
+            {"cem_population", d.planner.population},
+            {"cem_elites", d.planner.elites}};
   }
   std::string valid;
   for (const auto& n : DomainNames()) valid += (valid.empty() ? "" : ", ") + n;
@@ -71,6 +106,7 @@ std::unique_ptr<Domain> MakeDomain(const nlohmann::json& config) {
                  "domain config must be an object with a string \"name\", got " << config.dump());
   const std::string name = config["name"].get<std::string>();
   if (name == "navigation") return MakeNavigation(config);
+  if (name == "lunar-lander") return MakeLunarLander(config);
   DefaultDomainConfig(name);  // throws, listing the valid names
   return nullptr;
 }

@@ -7,6 +7,10 @@
 //    "start": <OSM node id> | [lat, lon], "goal": <OSM node id> | [lat, lon],
 //    "terrain_set": "default" | "full", "segments": 6, "terrain_seed": 1,
 //    "gamma": 1.0, "horizon": 0}
+//
+//   {"name": "lunar-lander", "seed": 0, "turbulence_power": 0.0,
+//    "default_wind_power": 10.0, "cem_iterations": 6, "cem_population": 16,
+//    "cem_elites": 4}
 
 #include <memory>
 #include <string>

@@ -103,6 +103,10 @@ LunarLanderSimulator::LunarLanderSimulator(const Options& options)
                  "turbulence_power = " << options.turbulence_power << " is outside [0, 5]");
   CRED_CHECK_ARG(options.max_steps >= 1 && options.max_steps <= 1000000,
                  "max_steps = " << options.max_steps << " is outside [1, 1000000]");
+  CRED_CHECK_ARG(options.velocity_iterations >= 1 && options.velocity_iterations <= 1000 &&
+                     options.position_iterations >= 1 && options.position_iterations <= 1000,
+                 "solver iterations " << options.velocity_iterations << "/" << options.position_iterations
+                                      << " are outside [1, 1000]");
   const uint64_t seed = options.seed;
   world_ = std::make_unique<b2World>(b2Vec2(0.0f, static_cast<float>(C::kGravity)));
   listener_ = std::make_unique<ContactListener>(this);
@@ -237,7 +241,7 @@ LanderStepResult LunarLanderSimulator::Step(const LanderAction& action) {
         true);
   }
 
-  world_->Step(static_cast<float>(1.0 / C::kFps), C::kVelocityIterations, C::kPositionIterations);
+  world_->Step(static_cast<float>(1.0 / C::kFps), options_.velocity_iterations, options_.position_iterations);
   ++steps_;
   UpdateObservation();
 

@@ -102,6 +102,12 @@ class LunarLanderSimulator {
     double wind_power = 0.0;        // peak wind force on x, [0, 20] (Gymnasium's range)
     double turbulence_power = 0.0;  // peak turbulence torque, [0, 5]
     int max_steps = 1000;           // Gymnasium's time limit
+    // Box2D solver iterations per step. Gymnasium's 180/60 make the joints
+    // stiff; fewer (Box2D's own defaults are 8/3) simulate a cheaper model
+    // of the same lander, which a planner may search with before replaying
+    // its choice at full fidelity.
+    int velocity_iterations = LanderConstants::kVelocityIterations;
+    int position_iterations = LanderConstants::kPositionIterations;
   };
 
   // Builds the world and takes Gymnasium's first no-op step (so the wind has

@@ -1,0 +1,70 @@
+#pragma once
+// The counterfactual planner of the Lunar Lander: for a reward weight w and
+// an environment, the landing that maximises wᵀΦ among those that land
+// safely on the pad. Trajectory optimisation over the deterministic
+// simulator, not RL: the cross-entropy method (Rubinstein 1999) over the four
+// parameters of a LandingController, warm-started from w's signs. Candidates
+// are scored on a cheaper solver setting of the same simulator up to the
+// first touchdown, which must be soft (LanderRollout::soft_touchdown); the best few are then replayed at Gymnasium's
+// fidelity and the first that lands there is the plan, so the returned
+// trajectory is exactly what the simulator does.
+//
+// Pure and thread-safe: every rollout has its own b2World and the sampler is
+// seeded from Options::seed only.
+
+#include <Eigen/Core>
+#include <cstdint>
+
+#include "domains/lunar_lander/lander_rollout.h"
+#include "domains/lunar_lander/lander_simulator.h"
+
+namespace cred {
+
+class LandingPlanner {
+ public:
+  struct Options {
+    int iterations = 6;     // CEM iterations at most
+    int population = 16;    // candidates per iteration
+    int elites = 4;         // best candidates refitting the sampling distribution
+    // Stop early once the best score has improved by less than this over
+    // the last two iterations.
+    double tolerance = 1e-3;
+    // Solver iterations of the search model (full fidelity: 180/60).
+    int search_velocity_iterations = 12;
+    int search_position_iterations = 4;
+    int replay_candidates = 4;  // best distinct candidates replayed at full fidelity
+    // Score penalty of a candidate whose touchdown is not soft in the search
+    // model, plus 1 per metre it ends from the pad centre and per m/s of
+    // touchdown speed (so CEM drifts towards soft landings on the pad).
+    double failure_penalty = 10.0;
+    uint64_t seed = 1;
+  };
+
+  struct Summary {
+    LanderRollout rollout;  // the plan at full fidelity (rollout.landed: success)
+    LandingController::Params params;
+    double score = 0.0;      // wᵀΦ of the plan (search model)
+    int iterations = 0;      // CEM iterations run
+    int search_rollouts = 0;
+    int search_steps = 0;    // simulator steps spent searching
+    int replays = 0;         // full-fidelity replays
+  };
+
+  explicit LandingPlanner(const Options& options);
+
+  // Plans in the world of `sim` (its seed, wind and turbulence; solver
+  // iterations are the planner's). Throws InvalidArgument on a w that is not
+  // 2 finite numbers.
+  Summary Plan(const LunarLanderSimulator::Options& sim, const Eigen::Vector2d& w) const;
+
+  const Options& options() const { return options_; }
+
+ private:
+  Options options_;
+};
+
+// The full-fidelity episode of the landing controller with `params`.
+LanderRollout FlyController(const LunarLanderSimulator::Options& sim, const LandingController::Params& params,
+                            const LanderRolloutOptions& options = {});
+
+}  // namespace cred

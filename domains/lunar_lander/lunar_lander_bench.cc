@@ -1,0 +1,67 @@
+// Lunar Lander speed: simulator steps per second and planner time per (θ, w).
+// Targets on the 2-core development machine: ≥ 50,000 steps/s, ≤ 100 ms per plan.
+
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+#include <memory>
+
+#include "domains/lunar_lander/lander_simulator.h"
+#include "domains/lunar_lander/lunar_lander_domain.h"
+
+namespace cred {
+namespace {
+
+// Episodes of a hovering controller (the planner's typical load: airborne,
+// both engines working) in strong wind, restarted when one ends.
+// Argument: velocity iterations (position iterations a third of them).
+void BM_SimulatorSteps(benchmark::State& state) {
+  LunarLanderSimulator::Options options;
+  options.wind_power = 15.0;
+  options.velocity_iterations = static_cast<int>(state.range(0));
+  options.position_iterations = std::max(1, options.velocity_iterations / 3);
+  auto sim = std::make_unique<LunarLanderSimulator>(options);
+  int64_t steps = 0;
+  for (auto _ : state) {
+    if (sim->done()) {
+      ++options.seed;
+      sim = std::make_unique<LunarLanderSimulator>(options);
+    }
+    LanderAction a;
+    a.main = 3.0 * (-1.0 - sim->velocity().y());
+    a.lateral = sim->angle() > 0.05 ? 1.0 : (sim->angle() < -0.05 ? -1.0 : 0.0);
+    benchmark::DoNotOptimize(sim->Step(a).reward);
+    ++steps;
+  }
+  state.counters["steps/s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_SimulatorSteps)->Arg(LanderConstants::kVelocityIterations)->Arg(12);
+
+// Plan time per (θ, w) with the default planner, cycling through 16 fixed
+// (wind power, w) pairs so no single easy case is timed.
+void BM_Plan(benchmark::State& state) {
+  static const LunarLanderDomain domain{LunarLanderDomain::Options{}};
+  std::vector<std::shared_ptr<const Environment>> envs;
+  std::vector<Eigen::VectorXd> weights;
+  for (int i = 0; i < 16; ++i) {
+    envs.push_back(domain.MakeEnvironment(Eigen::VectorXd::Constant(1, 1.0 + 19.0 * i / 15)));
+    const double a = 2.399963 * i;  // golden angle: spread around the circle
+    weights.push_back(Eigen::Vector2d(std::cos(a), std::sin(a)));
+  }
+  size_t i = 0;
+  int landed = 0;
+  for (auto _ : state) {
+    const Trajectory t = domain.Plan(*envs[i % 16], weights[(i * 7) % 16]);
+    landed += t.reached_goal;
+    ++i;
+  }
+  state.counters["landed"] = static_cast<double>(landed) / std::max<size_t>(i, 1);
+}
+BENCHMARK(BM_Plan)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace cred
+
+BENCHMARK_MAIN();
