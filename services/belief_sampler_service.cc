@@ -12,19 +12,20 @@
 namespace cred {
 
 BeliefSamplerService::BeliefSamplerService(Transport& transport, Options options)
-    : transport_(transport), options_(std::move(options)), stamper_(options_.sender) {
+    : transport_(transport),
+      options_(std::move(options)),
+      stamper_(options_.sender),
+      subscriptions_(transport) {
   queue_ = std::make_unique<WorkQueue>(options_.sender);
-  subscriptions_.push_back(transport_.Subscribe<session_start_t>(
-      channels::kSessionStart,
-      [this](const session_start_t& m, const RawView&) { OnSessionStart(m); }));
-  subscriptions_.push_back(transport_.Subscribe<query_t>(
-      channels::kQuery, [this](const query_t& m, const RawView&) { OnQuery(m); }));
-  subscriptions_.push_back(transport_.Subscribe<preference_t>(
-      channels::kPreference, [this](const preference_t& m, const RawView&) { OnPreference(m); }));
+  subscriptions_.Add<session_start_t>(channels::kSessionStart,
+                                      [this](const session_start_t& m) { OnSessionStart(m); });
+  subscriptions_.Add<query_t>(channels::kQuery, [this](const query_t& m) { OnQuery(m); });
+  subscriptions_.Add<preference_t>(channels::kPreference,
+                                   [this](const preference_t& m) { OnPreference(m); });
 }
 
 BeliefSamplerService::~BeliefSamplerService() {
-  for (SubscriptionId id : subscriptions_) transport_.Unsubscribe(id);
+  subscriptions_.Clear();
   queue_.reset();
 }
 
@@ -57,8 +58,8 @@ void BeliefSamplerService::OnSessionStart(const session_start_t& start) {
   }
   SessionConfig config;
   try {
-    const std::string shape = CheckShape(start);
-    CRED_CHECK_ARG(shape.empty(), shape);
+    const std::string bad = MessageValidator().Check(start);
+    CRED_CHECK_ARG(bad.empty(), bad);
     CRED_CHECK_ARG(start.num_features >= 1, "session has no features");
     config = SessionConfig::FromJson(nlohmann::json::parse(start.config_json));
   } catch (const std::exception& e) {
@@ -66,6 +67,9 @@ void BeliefSamplerService::OnSessionStart(const session_start_t& start) {
   }
   session_id_ = start.header.session_id;
   dim_ = start.num_features;
+  validator_.set_session_id(session_id_);
+  validator_.set_feature_dim(dim_);
+  validator_.set_theta_dim(start.theta_dim);
   sampler_options_ = config.belief;
   seed_ = config.seed;
   queries_.clear();
@@ -79,7 +83,8 @@ void BeliefSamplerService::OnSessionStart(const session_start_t& start) {
 void BeliefSamplerService::OnQuery(const query_t& query) {
   std::lock_guard<std::mutex> lock(mutex_);
   const int next_round = static_cast<int>(answers_.size()) + 1;
-  const std::string bad = CheckHeader(query.header, session_id_, next_round, next_round);
+  std::string bad = CheckHeader(query.header, session_id_, next_round, next_round);
+  if (bad.empty()) bad = validator_.Check(query);
   if (!bad.empty()) return Reject(channels::kQuery, query.header, bad);
   try {
     FromMessage(query, dim_);  // checks shape, dimension, finiteness
@@ -96,7 +101,8 @@ void BeliefSamplerService::OnPreference(const preference_t& preference) {
       preference.header.round >= 1) {
     return;  // a duplicate of an answer already used
   }
-  const std::string bad = CheckHeader(preference.header, session_id_, next_round, next_round);
+  std::string bad = CheckHeader(preference.header, session_id_, next_round, next_round);
+  if (bad.empty()) bad = validator_.Check(preference);
   if (!bad.empty()) return Reject(channels::kPreference, preference.header, bad);
   auto q = queries_.find(next_round);
   if (q == queries_.end()) {

@@ -12,7 +12,9 @@
 
 #include "common/belief.h"
 #include "common/likelihood.h"
+#include "services/message_validator.h"
 #include "services/messages.h"
+#include "services/subscriptions.h"
 #include "services/transport.h"
 #include "services/work_queue.h"
 
@@ -54,7 +56,8 @@ class BeliefSamplerService {
   std::vector<Preference> answers_;     // answers_[k] answers round k + 1
   size_t published_for_ = SIZE_MAX;     // num_answers of the last belief published
   int64_t rejected_ = 0;
-  std::vector<SubscriptionId> subscriptions_;
+  MessageValidator validator_;  // sizes, dimensions, finite values
+  Subscriptions subscriptions_;  // last: unsubscribed first
 };
 
 }  // namespace cred

@@ -17,7 +17,8 @@ Designer::Designer(Transport& transport, const Domain& domain, PlanningBackend& 
       options_(std::move(options)),
       on_round_(std::move(on_round)),
       stamper_(options_.sender),
-      generator_(domain, backend, options_.config.generator) {
+      generator_(domain, backend, options_.config.generator),
+      subscriptions_(transport) {
   options_.config.Validate();
   const Eigen::VectorXd& w = options_.config.user.w;
   if (w.size() > 0) {
@@ -27,15 +28,17 @@ Designer::Designer(Transport& transport, const Domain& domain, PlanningBackend& 
     const FeatureRanges ranges = domain_.feature_ranges();
     accuracy_.emplace(ranges.lower, ranges.upper);
   }
+  validator_.set_session_id(options_.config.session_id);
+  validator_.set_feature_dim(domain_.feature_dim());
+  validator_.set_theta_dim(domain_.parameter_space().dim());
   queue_ = std::make_unique<WorkQueue>(options_.sender);
-  subscriptions_.push_back(transport_.Subscribe<belief_t>(
-      channels::kBelief, [this](const belief_t& m, const RawView&) { OnBelief(m); }));
-  subscriptions_.push_back(transport_.Subscribe<preference_t>(
-      channels::kPreference, [this](const preference_t& m, const RawView&) { OnPreference(m); }));
+  subscriptions_.Add<belief_t>(channels::kBelief, [this](const belief_t& m) { OnBelief(m); });
+  subscriptions_.Add<preference_t>(channels::kPreference,
+                                   [this](const preference_t& m) { OnPreference(m); });
 }
 
 Designer::~Designer() {
-  for (SubscriptionId id : subscriptions_) transport_.Unsubscribe(id);
+  subscriptions_.Clear();
   {
     std::lock_guard<std::mutex> lock(mutex_);
     finished_ = true;
@@ -108,6 +111,7 @@ void Designer::OnPreference(const preference_t& preference) {
     return;  // duplicate delivery of the answer we hold
   }
   std::string bad = CheckHeader(preference.header, options_.config.session_id, round_, round_);
+  if (bad.empty()) bad = validator_.Check(preference);
   if (bad.empty() && !query_ready_) bad = "the query of this round has not been published";
   if (bad.empty() && preference.answer != preference_t::PREFER_A &&
       preference.answer != preference_t::PREFER_B) {
@@ -132,6 +136,7 @@ void Designer::HandleBelief(const belief_t& message, std::unique_lock<std::mutex
   const std::string& session = options_.config.session_id;
   if (message.header.session_id == session && message.num_answers < round_) return;  // stale
   std::string bad = CheckHeader(message.header, session, round_ + 1, round_ + 1);
+  if (bad.empty()) bad = validator_.Check(message);
   if (bad.empty() && message.num_answers != round_) {
     bad = "belief conditions on " + std::to_string(message.num_answers) + " answers, expected " +
           std::to_string(round_);

@@ -20,7 +20,9 @@
 #include "common/query_generator.h"
 #include "common/session_config.h"
 #include "domains/domain.h"
+#include "services/message_validator.h"
 #include "services/messages.h"
+#include "services/subscriptions.h"
 #include "services/transport.h"
 #include "services/work_queue.h"
 
@@ -103,7 +105,8 @@ class Designer {
   Summary summary_;
   int64_t rejected_ = 0;
   std::thread announce_thread_;
-  std::vector<SubscriptionId> subscriptions_;
+  MessageValidator validator_;  // sizes, dimensions, finite values
+  Subscriptions subscriptions_;  // last: unsubscribed first
 };
 
 }  // namespace cred

@@ -18,6 +18,8 @@ PlannerWorker::PlannerWorker(Transport& transport, const Domain& domain, Options
   CRED_CHECK_ARG(!options_.worker_id.empty(), "worker_id must not be empty");
   CRED_CHECK_ARG(options_.heartbeat_period_ms >= 10,
                  "heartbeat_period_ms must be >= 10, got " << options_.heartbeat_period_ms);
+  validator_.set_feature_dim(domain_.feature_dim());
+  validator_.set_theta_dim(domain_.parameter_space().dim());
   queue_ = std::make_unique<WorkQueue>(options_.worker_id);
   subscription_ = transport_.Subscribe<plan_request_t>(
       channels::kPlanRequest,
@@ -56,6 +58,8 @@ void PlannerWorker::Execute(const plan_request_t& request) {
     CRED_CHECK_ARG(request.domain == domain_.name(),
                    "request is for domain '" << request.domain << "', this worker plans '"
                                              << domain_.name() << "'");
+    const std::string bad = validator_.Check(request);
+    CRED_CHECK_ARG(bad.empty(), bad);
     const PlanJob job = FromMessage(request);
     for (const Trajectory& t : ExecutePlanJob(domain_, job)) {
       result.trajectories.push_back(ToMessage(t));

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "domains/domain.h"
+#include "services/message_validator.h"
 #include "services/messages.h"
 #include "services/transport.h"
 #include "services/work_queue.h"
@@ -50,6 +51,7 @@ class PlannerWorker {
   std::atomic<int64_t> requests_handled_{0};
   std::atomic<int64_t> requests_rejected_{0};
   std::atomic<bool> busy_{false};
+  MessageValidator validator_;  // sizes, dimensions, finite values
   SubscriptionId subscription_ = 0;
   std::mutex stop_mutex_;
   std::condition_variable stop_cv_;

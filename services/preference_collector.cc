@@ -13,19 +13,20 @@
 namespace cred {
 
 PreferenceCollector::PreferenceCollector(Transport& transport, Options options)
-    : transport_(transport), options_(std::move(options)), stamper_(options_.sender) {
+    : transport_(transport),
+      options_(std::move(options)),
+      stamper_(options_.sender),
+      subscriptions_(transport) {
   if (!options_.in) options_.in = &std::cin;
   if (!options_.out) options_.out = &std::cout;
   queue_ = std::make_unique<WorkQueue>(options_.sender);
-  subscriptions_.push_back(transport_.Subscribe<session_start_t>(
-      channels::kSessionStart,
-      [this](const session_start_t& m, const RawView&) { OnSessionStart(m); }));
-  subscriptions_.push_back(transport_.Subscribe<query_t>(
-      channels::kQuery, [this](const query_t& m, const RawView&) { OnQuery(m); }));
+  subscriptions_.Add<session_start_t>(channels::kSessionStart,
+                                      [this](const session_start_t& m) { OnSessionStart(m); });
+  subscriptions_.Add<query_t>(channels::kQuery, [this](const query_t& m) { OnQuery(m); });
 }
 
 PreferenceCollector::~PreferenceCollector() {
-  for (SubscriptionId id : subscriptions_) transport_.Unsubscribe(id);
+  subscriptions_.Clear();
   queue_.reset();
 }
 
@@ -45,10 +46,10 @@ void PreferenceCollector::OnSessionStart(const session_start_t& start) {
   if (!options_.session_filter.empty() && start.header.session_id != options_.session_filter) {
     return;
   }
-  const std::string shape = CheckShape(start);
-  if (!shape.empty()) {
+  const std::string bad = MessageValidator().Check(start);
+  if (!bad.empty()) {
     ++rejected_;
-    spdlog::warn("{}: rejected {}: {}", options_.sender, channels::kSessionStart, shape);
+    spdlog::warn("{}: rejected {}: {}", options_.sender, channels::kSessionStart, bad);
     return;
   }
   if (options_.mode == Options::Mode::kSimulated) {
@@ -72,6 +73,9 @@ void PreferenceCollector::OnSessionStart(const session_start_t& start) {
   }
   session_id_ = start.header.session_id;
   feature_names_ = start.feature_names;
+  validator_.set_session_id(session_id_);
+  validator_.set_feature_dim(start.num_features);
+  validator_.set_theta_dim(start.theta_dim);
   last_round_answered_ = 0;
 }
 
@@ -83,6 +87,7 @@ void PreferenceCollector::OnQuery(const query_t& query) {
   }
   std::string bad = CheckHeader(query.header, session_id_, last_round_answered_ + 1,
                                 last_round_answered_ + 1);
+  if (bad.empty()) bad = validator_.Check(query);
   if (bad.empty()) {
     try {
       FromMessage(query, static_cast<int>(feature_names_.size()));

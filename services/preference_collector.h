@@ -15,7 +15,9 @@
 
 #include "common/likelihood.h"
 #include "common/users.h"
+#include "services/message_validator.h"
 #include "services/messages.h"
+#include "services/subscriptions.h"
 #include "services/transport.h"
 #include "services/work_queue.h"
 
@@ -59,7 +61,8 @@ class PreferenceCollector {
   int64_t answered_ = 0;
   int64_t rejected_ = 0;
   std::unique_ptr<SimulatedUser> user_;
-  std::vector<SubscriptionId> subscriptions_;
+  MessageValidator validator_;  // sizes, dimensions, finite values
+  Subscriptions subscriptions_;  // last: unsubscribed first
 };
 
 }  // namespace cred

@@ -54,6 +54,14 @@ void RemotePlanningBackend::OnResult(const plan_result_t& result) {
     ++stats_.duplicates_dropped;
     return;
   }
+  if (const std::string bad = validator_.Check(result); !bad.empty()) {
+    // Rejected; Run() sends the request to another worker.
+    spdlog::warn("rejected {} from '{}' for request {}: {}", channels::kPlanResult,
+                 result.worker_id, result.request_id, bad);
+    it->second.worker_id.clear();
+    cv_.notify_all();
+    return;
+  }
   Pending& p = it->second;
   ++stats_.results_received;
   p.done = true;
@@ -158,8 +166,9 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vecto
       if (p.done || std::find(workers.begin(), workers.end(), p.worker_id) != workers.end()) {
         continue;
       }
-      spdlog::warn("planner worker '{}' is silent; re-assigning request {} to '{}'", p.worker_id,
-                   part.request_id, workers[next_worker % workers.size()]);
+      spdlog::warn("planner worker '{}' is silent or sent a bad result; re-assigning request {} "
+                   "to '{}'",
+                   p.worker_id, part.request_id, workers[next_worker % workers.size()]);
       p.worker_id = workers[next_worker++ % workers.size()];
       Send(part.request_id, p);
       ++stats_.reassigned;

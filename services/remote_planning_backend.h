@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "common/planning_backend.h"
+#include "services/message_validator.h"
 #include "services/messages.h"
 #include "services/transport.h"
 
@@ -77,6 +78,7 @@ class RemotePlanningBackend : public PlanningBackend {
   std::string session_id_;
   int round_ = 0;
   Stats stats_;
+  MessageValidator validator_;  // sizes and finite values of results
   SubscriptionId heartbeat_sub_ = 0;
   SubscriptionId result_sub_ = 0;
 };
