@@ -120,11 +120,15 @@ void ResolveUserWeights(const Domain& domain, UserConfig* user) {
     user->w.resize(0);
     return;
   }
+  if (user->preset == "default") {
+    user->preset = domain.user_study_weights().size() == d ? "user-study" : "kmeans:0";
+  }
   const std::string& preset = user->preset;
   if (preset == "user-study") {
     user->w = domain.user_study_weights();
     CRED_CHECK_ARG(user->w.size() == d, "domain '" << domain.name()
-                                                   << "' has no user-study ground truth");
+                                                   << "' has no user-study ground truth (use "
+                                                      "kmeans:<0..9>)");
   } else if (preset.rfind("kmeans:", 0) == 0) {
     int index = -1;
     try {
@@ -142,7 +146,7 @@ void ResolveUserWeights(const Domain& domain, UserConfig* user) {
   } else {
     CRED_CHECK_ARG(preset == "custom", "unknown user preset '"
                                            << preset
-                                           << "' (valid: user-study, kmeans:<0..9>, custom)");
+                                           << "' (valid: default, user-study, kmeans:<0..9>, custom)");
     CRED_CHECK_ARG(user->w.size() == d, "custom user w has " << user->w.size()
                                                              << " entries, domain '"
                                                              << domain.name() << "' has " << d

@@ -18,7 +18,8 @@ namespace cred {
 struct UserConfig {
   enum class Kind { kSimulated, kTerminal };
   Kind kind = Kind::kSimulated;
-  // Simulated users: "user-study" (the domain's user-study ground truth),
+  // Simulated users: "default" (resolved to "user-study" where the domain
+  // has one, else "kmeans:0"), "user-study" (the domain's user-study ground truth),
   // "kmeans:<i>" (the i-th of the 10 K-means ground truths, i in 0..9), or
   // "custom" (w given explicitly).
   std::string preset = "user-study";

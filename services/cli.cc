@@ -85,7 +85,8 @@ void AddSessionFlags(CLI::App& app, SessionFlags* f) {
   app.add_option("--seed", f->seed, "Session seed (the whole session is reproducible from it)")
       ->capture_default_str();
   app.add_option("--user", f->user,
-                 "Who answers: user-study (simulated, the paper's user-study ground truth), "
+                 "Who answers: default (user-study where the domain has one, else kmeans:0), "
+                 "user-study (simulated, the paper's user-study ground truth), "
                  "kmeans:<0..9> (simulated, one of the 10 K-means ground truths) or terminal "
                  "(you, at this terminal)")
       ->capture_default_str();

@@ -12,6 +12,8 @@
 namespace cred {
 namespace {
 using C = LanderConstants;
+// Points drawn per trajectory: M of them fit a plan result in one datagram.
+constexpr int kMaxDrawnPoints = 150;
 }  // namespace
 
 LunarLanderDomain::LunarLanderDomain(const Options& options)
@@ -58,8 +60,17 @@ LunarLanderSimulator::Options LunarLanderDomain::SimulatorOptions(const Environm
 Trajectory LunarLanderDomain::ToTrajectory(const LanderRollout& rollout) const {
   Trajectory t;
   t.features = rollout.features;
-  t.path = rollout.path;
-  for (int i = 0; i < static_cast<int>(rollout.path.size()); ++i) t.states.push_back(i);
+  // Every stride-th step and the last.
+  const int n = static_cast<int>(rollout.path.size());
+  const int stride = std::max(1, (n + kMaxDrawnPoints - 1) / kMaxDrawnPoints);
+  for (int i = 0; i < n; i += stride) {
+    t.path.push_back(rollout.path[i]);
+    t.states.push_back(i);  // the step index of the point
+  }
+  if (n > 0 && t.states.back() != n - 1) {
+    t.path.push_back(rollout.path.back());
+    t.states.push_back(n - 1);
+  }
   t.reached_goal = rollout.landed;
   t.note = rollout.note;
   return t;

@@ -8,8 +8,9 @@
 // Features Φ = [vertical_speed, horizontal_position] over the descent
 // (lander_rollout.h). Plans: LandingPlanner (CEM over a landing controller);
 // random rollouts: uniformly random discrete actions, Gymnasium's
-// action_space.sample(). Trajectory::path is the lander centre per step in
-// world units (x right, y up, pad centre at x = 10); states are step indices.
+// action_space.sample(). Trajectory::path is the lander centre, one point per step, in
+// world units (x right, y up, pad centre at x = 10), thinned to at most 150
+// points; states are the step indices of those points.
 // The paper's user study has no Lunar Lander: user_study_weights() is empty.
 
 #include <memory>
