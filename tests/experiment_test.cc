@@ -233,6 +233,10 @@ TEST(ExperimentTest, ShortExperimentMakesCsvFiguresAndTableAndResumes) {
   ASSERT_EQ(RunTool("cred-experiment", args, dir, &err), 0) << err;
   EXPECT_NE(err.find("6 sessions (6 already completed"), std::string::npos) << err;
   EXPECT_EQ(RoundUtimes(db), before);
+  // Other settings into the same file are refused, not mixed in.
+  EXPECT_EQ(RunTool("cred-experiment", args + " --beta 5", dir, &err), 2) << err;
+  EXPECT_NE(err.find("with another configuration"), std::string::npos) << err;
+  EXPECT_EQ(RoundUtimes(db), before);
 
   // An interrupted session (two rounds stored, still running) is completed,
   // and only it runs.

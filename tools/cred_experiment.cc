@@ -12,6 +12,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <sstream>
@@ -146,9 +147,17 @@ std::vector<Planned> Plan(const ExperimentFlags& flags, const nlohmann::json& do
   return plan;
 }
 
+// Whether the results file holds the session completed. A stored session of
+// the same id with another configuration (other flags into the same file)
+// is an error: skipping it would report results of other settings.
 bool Finished(const SessionStore& store, const SessionConfig& config) {
   const auto s = store.LoadSession(config.session_id);
-  return s && s->status == SessionStatus::kCompleted && s->rounds_completed == config.rounds;
+  if (!s || s->placeholder) return false;
+  CRED_CHECK_ARG(s->config_json == config.ToJson().dump(),
+                 store.path() << " holds session " << config.session_id
+                              << " with another configuration; use another --db for other "
+                                 "settings");
+  return s->status == SessionStatus::kCompleted && s->rounds_completed == config.rounds;
 }
 
 // Runs one session and stores it. Rounds an interrupted run already stored
@@ -246,12 +255,9 @@ int Run(const ExperimentFlags& flags) {
   for (std::thread& t : threads) t.join();
   progress.Done();
 
-  const std::string csv =
-      !flags.csv.empty() ? flags.csv
-                         : flags.db.substr(0, flags.db.rfind(".db") == std::string::npos
-                                                  ? flags.db.size()
-                                                  : flags.db.rfind(".db")) +
-                               ".csv";
+  const std::string csv = !flags.csv.empty()
+                              ? flags.csv
+                              : std::filesystem::path(flags.db).replace_extension(".csv").string();
   WriteCsv(csv, store, plan);
   std::fprintf(stderr, "cred-experiment: results in %s, accuracy per round in %s\n",
                flags.db.c_str(), csv.c_str());
