@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <stdexcept>
 
@@ -65,6 +66,11 @@ void RemotePlanningBackend::OnResult(const plan_result_t& result) {
   Pending& p = it->second;
   ++stats_.results_received;
   p.done = true;
+  p.plan_ms = std::isfinite(result.plan_ms) ? std::max(0.0, result.plan_ms) : 0.0;
+  if (!result.trajectories.empty()) {
+    const double sample = p.plan_ms / static_cast<double>(result.trajectories.size());
+    ms_per_trajectory_ = ms_per_trajectory_ < 0 ? sample : 0.8 * ms_per_trajectory_ + 0.2 * sample;
+  }
   if (!result.error.empty()) {
     p.error = result.worker_id + ": " + result.error;
   } else {
@@ -116,6 +122,7 @@ void RemotePlanningBackend::Send(int64_t request_id, const Pending& pending) {
 }
 
 std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vector<PlanJob>& jobs) {
+  const auto start = std::chrono::steady_clock::now();
   std::unique_lock<std::mutex> lock(mutex_);
   if (!cv_.wait_for(lock, std::chrono::milliseconds(options_.no_worker_timeout_ms),
                     [&] { return !LiveWorkersLocked().empty(); })) {
@@ -135,7 +142,15 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vecto
   size_t next_worker = 0;
   pending_.clear();  // late results of an earlier Run() count as duplicates
   for (size_t j = 0; j < jobs.size(); ++j) {
-    for (PlanJob& piece : SplitPlanJob(jobs[j], parts_per_job)) {
+    int pieces = parts_per_job;
+    if (options_.min_part_ms > 0 && ms_per_trajectory_ >= 0) {
+      const double size = jobs[j].kind == PlanJob::Kind::kRandomRollouts
+                              ? jobs[j].count
+                              : static_cast<double>(jobs[j].weights.rows());
+      const double expected_ms = size * ms_per_trajectory_;
+      pieces = std::clamp(static_cast<int>(expected_ms / options_.min_part_ms), 1, parts_per_job);
+    }
+    for (PlanJob& piece : SplitPlanJob(jobs[j], pieces)) {
       const int64_t id = next_request_id_++;
       Pending& p = pending_[id];
       p.job = std::move(piece);
@@ -175,6 +190,11 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vecto
     }
   }
   std::vector<std::vector<Trajectory>> out(jobs.size());
+  double critical_ms = 0.0;
+  for (const Part& part : parts) critical_ms = std::max(critical_ms, pending_[part.request_id].plan_ms);
+  stats_.planning_ms += critical_ms;
+  stats_.wait_ms +=
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   for (const Part& part : parts) {
     Pending& p = pending_[part.request_id];
     if (!p.error.empty()) throw std::runtime_error("plan request failed: " + p.error);

@@ -29,6 +29,11 @@ class RemotePlanningBackend : public PlanningBackend {
     // How long Run() waits for the first worker to appear, and how long it
     // waits in all for a job without any live worker, before failing.
     int no_worker_timeout_ms = 10000;
+    // A job is split across workers only into parts expected to plan for at
+    // least this long (from the workers' measured time per trajectory), so
+    // work smaller than a message round trip is not fanned out. 0: always
+    // split across every live worker.
+    double min_part_ms = 2.0;
     std::string sender = "designer";
   };
 
@@ -50,6 +55,11 @@ class RemotePlanningBackend : public PlanningBackend {
     int64_t reassigned = 0;          // requests re-sent to another worker
     int64_t duplicates_dropped = 0;  // results for requests already done
     int64_t results_received = 0;
+    // Time inside Run(), and of it the workers' planning on the critical
+    // path (per Run, the longest plan_ms of its requests: they run in
+    // parallel); the rest is messaging, queueing and re-assignment.
+    double wait_ms = 0.0;
+    double planning_ms = 0.0;
   };
   Stats stats() const;
 
@@ -58,6 +68,7 @@ class RemotePlanningBackend : public PlanningBackend {
     PlanJob job;
     std::string worker_id;
     bool done = false;
+    double plan_ms = 0.0;  // the worker's own planning time
     std::string error;
     std::vector<Trajectory> trajectories;
   };
@@ -77,6 +88,7 @@ class RemotePlanningBackend : public PlanningBackend {
   int64_t next_request_id_ = 1;
   std::string session_id_;
   int round_ = 0;
+  double ms_per_trajectory_ = -1.0;  // moving average over results; < 0: none yet
   Stats stats_;
   MessageValidator validator_;  // sizes and finite values of results
   SubscriptionId heartbeat_sub_ = 0;

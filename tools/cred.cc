@@ -148,6 +148,19 @@ int Run(const RunFlags& flags) {
                 total_ms / summary.rounds.size());
   }
   std::printf("\n");
+  if (!local && !summary.rounds.empty()) {
+    // Where the planner's time went: workers planning vs. messages in flight.
+    const auto stats = remote.stats();
+    const double n = static_cast<double>(summary.rounds.size());
+    const double messaging = std::max(0.0, stats.wait_ms - stats.planning_ms);
+    std::printf("Per round: %.1f ms waiting for planner workers = %.1f ms planning + %.1f ms "
+                "messaging (%.1f%% of a round); %lld requests, %lld re-assigned, %lld duplicate "
+                "results dropped\n",
+                stats.wait_ms / n, stats.planning_ms / n, messaging / n,
+                total_ms > 0 ? 100.0 * messaging / total_ms : 0.0,
+                static_cast<long long>(stats.requests_sent), static_cast<long long>(stats.reassigned),
+                static_cast<long long>(stats.duplicates_dropped));
+  }
   if (in_process) std::printf("Session written to %s (session id %s)\n", flags.db.c_str(),
                               config.session_id.c_str());
   if (!summary.completed) {
