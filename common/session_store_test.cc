@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/check.h"
+#include "common/testing/temp_dir.h"
 
 namespace cred {
 namespace {
@@ -25,17 +26,9 @@ namespace {
 namespace fs = std::filesystem;
 
 // A fresh directory per test, removed afterwards.
-class TempDir {
+class TempDir : public testing::TempDir {
  public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "cred_store_test_XXXXXX").string();
-    path_ = mkdtemp(pattern.data());
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string File(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
+  TempDir() : testing::TempDir("cred_store_test") {}
 };
 
 SessionRecord Session(const std::string& id = "s1") {

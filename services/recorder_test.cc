@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "common/check.h"
+#include "common/testing/temp_dir.h"
 #include "services/channels.h"
 
 namespace cred {
@@ -18,17 +19,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class TempDir {
+// A fresh directory per test, removed afterwards.
+class TempDir : public testing::TempDir {
  public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "cred_recorder_test_XXXXXX").string();
-    path_ = mkdtemp(pattern.data());
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string File(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
+  TempDir() : testing::TempDir("cred_recorder_test") {}
 };
 
 // Publishes what the pipeline would for one session.

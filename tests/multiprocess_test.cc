@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "common/session_store.h"
+#include "common/testing/temp_dir.h"
 #include "services/channels.h"
 #include "services/transport.h"
 
@@ -75,14 +76,6 @@ class Process {
 
 std::string Bin(const std::string& relative) { return std::string(CRED_BINARY_DIR) + "/" + relative; }
 
-std::string TempDb(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / "cred-multiprocess-test";
-  std::filesystem::create_directories(dir);
-  const auto path = (dir / name).string();
-  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix);
-  return path;
-}
-
 // Hears the ROUND messages the designer publishes.
 class RoundListener {
  public:
@@ -119,7 +112,7 @@ class RoundListener {
 };
 
 struct Session {
-  Session(const std::string& id, int workers, int rounds) : id(id), db(TempDb(id + ".db")) {
+  Session(const std::string& id, int workers, int rounds) : id(id), db(dir.File(id + ".db")) {
     recorder = Start("recorder", {Bin("services/cred-recorder"), "--lcm-url", kUrl, "--db", db});
     sampler = Start("sampler", {Bin("services/cred-belief-sampler"), "--lcm-url", kUrl});
     collector = Start("collector", {Bin("services/cred-preference-collector"), "--lcm-url", kUrl});
@@ -144,7 +137,9 @@ struct Session {
     if (recorder) EXPECT_EQ(recorder->Wait(10000), 0) << "see " << recorder->LogPath();
   }
 
-  std::string id, db;
+  std::string id;
+  testing::TempDir dir{"cred_multiprocess_test"};
+  std::string db;
   std::unique_ptr<Process> recorder, sampler, collector, designer;
   std::vector<std::unique_ptr<Process>> planner_workers;
 };

@@ -4,11 +4,11 @@
 
 #include <gtest/gtest.h>
 
-#include <filesystem>
 #include <memory>
 #include <vector>
 
 #include "common/session_store.h"
+#include "common/testing/temp_dir.h"
 #include "domains/registry.h"
 #include "services/belief_sampler_service.h"
 #include "services/channels.h"
@@ -22,16 +22,6 @@
 
 namespace cred {
 namespace {
-
-std::string TempDb(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / "cred-pipeline-test";
-  std::filesystem::create_directories(dir);
-  const auto path = dir / name;
-  std::filesystem::remove(path);
-  std::filesystem::remove(path.string() + "-wal");
-  std::filesystem::remove(path.string() + "-shm");
-  return path.string();
-}
 
 struct Pipeline {
   explicit Pipeline(const std::string& db, int workers = 2)
@@ -73,7 +63,8 @@ struct Pipeline {
 };
 
 TEST(PipelineTest, TenRoundCredSessionIsRecordedAndLearns) {
-  const std::string db = TempDb("ten-rounds.db");
+  const testing::TempDir dir("cred_pipeline_test");
+  const std::string db = dir.File("ten-rounds.db");
   std::vector<Designer::RoundReport> reports;
   {
     Pipeline p(db);
@@ -123,7 +114,8 @@ TEST(PipelineTest, TenRoundCredSessionIsRecordedAndLearns) {
 // session runs: each is rejected with a reason, nothing crashes, and the
 // session completes with every round recorded.
 TEST(PipelineTest, MalformedAndForeignMessagesAreRejectedWithoutACrash) {
-  const std::string db = TempDb("hostile.db");
+  const testing::TempDir dir("cred_pipeline_test");
+  const std::string db = dir.File("hostile.db");
   Pipeline p(db);
   Designer::Options options;
   options.config = p.Config("pipeline-hostile", 4, "CR");
