@@ -24,3 +24,9 @@ foreach(test_source ${cred_integration_tests})
   endif()
   set_tests_properties(cred_${test_name} PROPERTIES TIMEOUT 900)
 endforeach()
+
+# The launcher of deploy/ end to end (needs the sqlite3 command, deploy/packages.txt).
+add_test(NAME cred_launcher_test
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh
+                 ${CMAKE_CURRENT_SOURCE_DIR}/launcher_test.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(cred_launcher_test PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
