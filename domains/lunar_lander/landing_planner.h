@@ -23,8 +23,8 @@ namespace cred {
 class LandingPlanner {
  public:
   struct Options {
-    int iterations = 6;     // CEM iterations at most
-    int population = 16;    // candidates per iteration
+    int iterations = 4;     // CEM iterations at most
+    int population = 12;    // candidates per iteration
     int elites = 4;         // best candidates refitting the sampling distribution
     // Stop early once the best score has improved by less than this over
     // the last two iterations.
