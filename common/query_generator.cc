@@ -142,14 +142,25 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
   Query query;
   query.method = method;
   double best = -1.0;
+  bool best_finished = false;
   const bool allow_unfinished = trajectories == TrajectoryStrategy::kRandomRollouts;
   // Scores one environment's candidates; keeps the best pair seen this round.
+  // A pair that misses the goal is scored only where the environment has no
+  // two candidates that reach it (e.g. ε-greedy landings that crash), and is
+  // the query only when no environment of the round has such a pair.
   auto consider = [&](const Eigen::VectorXd& theta, const std::vector<Trajectory>& candidates) {
-    const Scored scored = BestPair(candidates, belief, allow_unfinished);
+    Scored scored = BestPair(candidates, belief, allow_unfinished);
+    bool finished = true;
+    if (scored.a < 0 && !allow_unfinished) {
+      scored = BestPair(candidates, belief, /*allow_unfinished=*/true);
+      finished = false;
+    }
     ++query.environments_evaluated;
     query.trajectories_generated += static_cast<int>(candidates.size());
-    if (scored.a >= 0 && scored.info_gain > best) {
+    const bool better = finished != best_finished ? finished : scored.info_gain > best;
+    if (scored.a >= 0 && (best < 0.0 || better)) {
       best = scored.info_gain;
+      best_finished = finished;
       query.theta = theta;
       query.a = candidates[scored.a];
       query.b = candidates[scored.b];
@@ -217,7 +228,7 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
   }
   if (best < 0.0) {
     throw std::runtime_error(MethodName(method) + " round " + std::to_string(round) +
-                             ": no environment gave two usable candidate trajectories on domain '" +
+                             ": no environment gave two candidate trajectories on domain '" +
                              domain_.name() + "'");
   }
   query.info_gain = best;

@@ -58,7 +58,8 @@ class QueryGenerator {
   // The query for `round` (1-based) given the current belief. Deterministic
   // for (options.seed, round, belief). Throws InvalidArgument on a belief of
   // the wrong dimension, std::runtime_error when no environment yields two
-  // candidate trajectories.
+  // candidate trajectories. Pairs whose trajectories both reach the goal are
+  // preferred; others are asked only when no environment has such a pair.
   Query Generate(const Belief& belief, int round);
 
   const Options& options() const { return options_; }
