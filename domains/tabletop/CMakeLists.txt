@@ -1,0 +1,5 @@
+# The tabletop domain: a robot arm carrying a cup over a cluttered table in
+# MuJoCo 2.2, CHOMP with the reward, and the layout VAE. Every *.cc here (not
+# *_test.cc / *_bench.cc) is part of cred_tabletop.
+cred_add_library(cred_tabletop ${CMAKE_CURRENT_SOURCE_DIR}
+  DEPS cred_common mujoco::mujoco)
