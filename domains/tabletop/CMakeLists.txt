@@ -3,3 +3,6 @@
 # *_test.cc / *_bench.cc) is part of cred_tabletop.
 cred_add_library(cred_tabletop ${CMAKE_CURRENT_SOURCE_DIR}
   DEPS cred_common mujoco::mujoco)
+# Where the committed data files (the trained layout VAE) are read from.
+target_compile_definitions(cred_tabletop PRIVATE
+  CRED_TABLETOP_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
