@@ -16,3 +16,8 @@ target_link_libraries(cred-experiment PRIVATE cred_services cred_domains CLI11::
 # cred-report: figures (gnuplot, PNG + SVG) and a table from cred-experiment's CSV.
 add_executable(cred-report cred_report.cc)
 target_link_libraries(cred-report PRIVATE cred_common CLI11::CLI11)
+
+# cred-train-vae: trains the tabletop layout VAE and writes its weights file
+# (domains/tabletop/data/layout_vae.bin is made by it).
+add_executable(cred-train-vae cred_train_vae.cc)
+target_link_libraries(cred-train-vae PRIVATE cred_tabletop CLI11::CLI11)
