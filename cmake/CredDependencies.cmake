@@ -57,6 +57,18 @@ add_library(cred_osmium INTERFACE)
 target_include_directories(cred_osmium SYSTEM INTERFACE ${OSMIUM_INCLUDE_DIR} ${PROTOZERO_INCLUDE_DIR})
 target_link_libraries(cred_osmium INTERFACE BZip2::BZip2 ZLIB::ZLIB EXPAT::EXPAT Threads::Threads)
 
+# Offscreen pictures of the tabletop: MuJoCo renders into an EGL context
+# (Mesa's surfaceless platform needs libegl-mesa0 and libgl1-mesa-dri at run
+# time) and the frames are written as PNG.
+# FindOpenGL defines OpenGL::EGL only next to GLVND's libOpenGL.
+find_package(OpenGL QUIET COMPONENTS OpenGL EGL)
+if(TARGET OpenGL::EGL)
+  set(CRED_EGL_FOUND TRUE)
+endif()
+cred_require(CRED_EGL_FOUND "libegl-dev libopengl-dev" "EGL with GLVND's libOpenGL (target OpenGL::EGL)")
+find_package(PNG QUIET)
+cred_require(PNG_FOUND libpng-dev "libpng")
+
 if(CRED_BUILD_TESTS)
   find_package(GTest QUIET)
   cred_require(GTest_FOUND "libgtest-dev libgmock-dev" "GoogleTest")
