@@ -18,6 +18,7 @@
 #include "services/preference_collector.h"
 #include "services/recorder.h"
 #include "services/remote_planning_backend.h"
+#include "services/session_replay.h"
 #include "services/transport.h"
 
 namespace cred {
@@ -108,6 +109,55 @@ TEST(PipelineTest, TenRoundCredSessionIsRecordedAndLearns) {
   EXPECT_GT(*rounds.back().accuracy, 0.7);
   EXPECT_FALSE(store.LoadMessages("pipeline-ten").empty());
   EXPECT_EQ(store.CheckIntegrity(), "ok");
+}
+
+// A recorded session replayed onto a fresh bus is recorded again, round for
+// round, by a second recorder: the raw messages carry the whole session.
+TEST(PipelineTest, AReplayedSessionIsRecordedAgainIdentically) {
+  const testing::TempDir dir("cred_pipeline_test");
+  const std::string original = dir.File("original.db");
+  {
+    Pipeline p(original);
+    Designer::Options options;
+    options.config = p.Config("pipeline-replay", 3, "CRED");
+    Designer designer(p.transport, *p.domain, *p.backend, options);
+    designer.Start();
+    const Designer::Summary summary = designer.Wait(600000);
+    ASSERT_TRUE(summary.completed) << summary.error;
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  }
+  const std::string copy = dir.File("replayed.db");
+  SessionReplay::Summary replayed;
+  {
+    LcmTransport bus("memq://");
+    Recorder::Options recorder_options;
+    recorder_options.db_path = copy;
+    Recorder recorder(bus, recorder_options);
+    bus.Start();
+    SessionReplay::Options options;
+    options.speed = 0.0;
+    replayed = SessionReplay(options).Replay(SessionStore::Open(original), "pipeline-replay", bus);
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    bus.Stop();
+  }
+  const SessionStore a = SessionStore::Open(original);
+  const SessionStore b = SessionStore::Open(copy);
+  EXPECT_EQ(replayed.messages, static_cast<int64_t>(a.LoadMessages("pipeline-replay").size()));
+  const auto rounds_a = a.LoadRounds("pipeline-replay");
+  const auto rounds_b = b.LoadRounds("pipeline-replay");
+  ASSERT_EQ(rounds_a.size(), 3u);
+  ASSERT_EQ(rounds_b.size(), 3u);
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(rounds_b[i].theta, rounds_a[i].theta);
+    EXPECT_EQ(rounds_b[i].a.features, rounds_a[i].a.features);
+    EXPECT_EQ(rounds_b[i].b.features, rounds_a[i].b.features);
+    EXPECT_EQ(rounds_b[i].answer, rounds_a[i].answer);
+    EXPECT_EQ(rounds_b[i].belief_mean, rounds_a[i].belief_mean);
+    EXPECT_EQ(rounds_b[i].accuracy, rounds_a[i].accuracy);
+  }
+  const auto session = b.LoadSession("pipeline-replay");
+  ASSERT_TRUE(session.has_value());
+  EXPECT_EQ(session->status, SessionStatus::kCompleted);
 }
 
 // Garbage, foreign and malformed messages arrive on every channel while a
