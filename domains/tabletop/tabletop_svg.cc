@@ -285,11 +285,7 @@ std::string DrawTabletopSvg(const TabletopDrawing& d) {
     else
       svg << "<ellipse cx=\"" << Num(c.x()) << "\" cy=\"" << Num(c.y()) << "\" rx=\"" << Num(h.x())
           << "\" ry=\"" << Num(h.y()) << "\"/>";
-    // A white halo keeps the label legible over the object and the paths.
-    svg << "<text x=\"" << Num(c.x()) << "\" y=\"" << Num(c.y() + 5.0)
-        << "\" text-anchor=\"middle\" fill=\"#212121\" fill-opacity=\"1\" stroke=\"#ffffff\" stroke-width=\"3\" "
-           "paint-order=\"stroke\" font-size=\"13\">"
-        << Escape(Label(o.name)) << "</text></g>\n";
+    svg << "</g>\n";
   }
   svg << "</g>\n";
 
@@ -314,6 +310,16 @@ std::string DrawTabletopSvg(const TabletopDrawing& d) {
         << style.colour << "\" font-weight=\"bold\" font-size=\"18\" stroke=\"#ffffff\" stroke-width=\"3\" "
         << "paint-order=\"stroke\">" << style.label << "</text>\n</g>\n";
   }
+
+  // Labels go over the paths; a white halo keeps them legible there.
+  svg << "<g id=\"labels\" text-anchor=\"middle\" fill=\"#212121\" stroke=\"#ffffff\" stroke-width=\"3\" "
+         "paint-order=\"stroke\" font-size=\"13\">\n";
+  for (const TabletopDrawing::Object& o : d.objects) {
+    const Eigen::Vector2d c = frame(o.centre);
+    svg << "<text data-name=\"" << Escape(o.name) << "\" x=\"" << Num(c.x()) << "\" y=\"" << Num(c.y() + 5.0)
+        << "\">" << Escape(Label(o.name)) << "</text>\n";
+  }
+  svg << "</g>\n";
 
   svg << "<g id=\"start\">";
   for (const Eigen::Vector2d& p : DistinctEnds(d, true)) {

@@ -33,8 +33,9 @@ struct TabletopDrawing {
 // (narrower, on top), both with arrowheads; start and goal markers at the
 // paths' ends; a legend of the groups, the paths, start, goal and robot.
 // Element ids: "table", "grid", "objects" (one <g class="object"> per object
-// with data-name and data-group), "trajectory-A", "trajectory-B", "start",
-// "goal", "robot", "legend", "caption".
+// with data-name and data-group), "robot", "trajectory-A", "trajectory-B",
+// "labels" (one <text data-name> per object, over the paths), "start", "goal",
+// "legend", "caption".
 // Throws InvalidArgument for more than two paths, a path of fewer than two
 // points, non-finite coordinates, an empty table or grid extent, a negative
 // half size, an unknown shape, or an object without a name or group.

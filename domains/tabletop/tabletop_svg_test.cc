@@ -170,6 +170,15 @@ const Element* Object(const Element& root, const std::string& name) {
   return nullptr;
 }
 
+// The text of an object's label (drawn in the "labels" group, over the paths).
+std::string Label(const Element& root, const std::string& name) {
+  const Element* labels = root.ById("labels");
+  if (labels == nullptr) return "<no labels group>";
+  for (const Element* text : labels->All("text"))
+    if (text->Attribute("data-name") == name) return text->text;
+  return "<no label for " + name + ">";
+}
+
 TEST(TabletopSvg, DrawsLabelledObjectsBothPathsAndTheLegend) {
   const TabletopDrawing drawing = Table();
   const Document doc = Parse(DrawTabletopSvg(drawing));
@@ -177,9 +186,16 @@ TEST(TabletopSvg, DrawsLabelledObjectsBothPathsAndTheLegend) {
   ASSERT_EQ(doc.root.children.size(), 1u);
   const Element& svg = *doc.root.children[0];
   EXPECT_EQ(svg.name, "svg");
-  for (const char* id : {"table", "grid", "objects", "robot", "start", "goal", "legend", "caption"})
+  for (const char* id : {"table", "grid", "objects", "labels", "robot", "start", "goal", "legend", "caption"})
     EXPECT_NE(svg.ById(id), nullptr) << id;
   EXPECT_EQ(svg.ById("grid")->All("line").size(), 10u);  // 5 + 5 lines bound 4 × 4 cells
+  // Drawn in this order: objects, then the paths over them, then the labels.
+  std::vector<std::string> order;
+  for (const auto& child : svg.children) order.push_back(child->Attribute("id"));
+  const auto position = [&](const std::string& id) { return std::find(order.begin(), order.end(), id) - order.begin(); };
+  EXPECT_LT(position("objects"), position("trajectory-A"));
+  EXPECT_LT(position("trajectory-A"), position("trajectory-B"));
+  EXPECT_LT(position("trajectory-B"), position("labels"));
 
   // Every object is there, labelled (underscores as spaces), coloured by group.
   std::map<std::string, std::string> group_fill;
@@ -189,7 +205,7 @@ TEST(TabletopSvg, DrawsLabelledObjectsBothPathsAndTheLegend) {
     EXPECT_EQ(g->Attribute("data-group"), o.group);
     std::string label = o.name;
     std::replace(label.begin(), label.end(), '_', ' ');
-    EXPECT_EQ(g->All("text").at(0)->text, label);
+    EXPECT_EQ(Label(svg, o.name), label);
     EXPECT_EQ(g->All(o.shape == "box" ? "rect" : "ellipse").size(), 1u) << o.name;
     const auto [it, inserted] = group_fill.emplace(o.group, g->Attribute("fill"));
     EXPECT_EQ(it->second, g->Attribute("fill")) << "one colour per group: " << o.name;
@@ -297,6 +313,7 @@ TEST(TabletopSvg, EscapesText) {
   ASSERT_TRUE(doc.well_formed);
   EXPECT_EQ(doc.root.children[0]->ById("caption")->text, d.caption);
   EXPECT_NE(Object(*doc.root.children[0], "a<b>&c"), nullptr);
+  EXPECT_EQ(Label(*doc.root.children[0], "a<b>&c"), "a<b>&c");
 }
 
 TEST(TabletopSvg, RejectsBadDrawings) {
