@@ -47,7 +47,7 @@ class OffscreenRenderer {
   struct Polyline {
     std::vector<Eigen::Vector3d> points;  // world frame, metres; at least two
     Eigen::Vector4f rgba{0.12f, 0.37f, 0.84f, 1.0f};  // each channel in [0, 1]
-    double radius = 0.008;                            // metres, > 0
+    double radius = 0.01;                             // metres, > 0
   };
 
   // Whether an EGL context with desktop OpenGL can be made here (the answer
