@@ -193,24 +193,37 @@ void TabletopScene::DataDeleter::operator()(mjData_* d) const { mj_deleteData(d)
 
 std::string TabletopScene::MakeMjcf(const TabletopLayout& layout) {
   CheckLayout(layout);
+  return Mjcf(&layout);
+}
+
+std::string TabletopScene::Mjcf(const TabletopLayout* layout) {
   std::ostringstream x;
   x << std::setprecision(9);
-  auto vec = [&](const Eigen::Vector3d& v) {
-    std::ostringstream s;
-    s << std::setprecision(9) << v.x() << " " << v.y() << " " << v.z();
-    return s.str();
-  };
   x << "<mujoco model=\"cred_tabletop\">\n"
     << "  <compiler angle=\"radian\"/>\n"
     << "  <option timestep=\"0.002\"/>\n"
+    // A small arena: mjData is made per planning call.
+    << "  <size nconmax=\"50\" njmax=\"150\" nstack=\"20000\"/>\n"
     // Arm geoms collide with everything else, nothing else collides.
     << "  <default>\n"
     << "    <geom contype=\"0\" conaffinity=\"1\" group=\"0\"/>\n"
     << "    <default class=\"arm\"><geom contype=\"1\" conaffinity=\"0\" group=\"1\" rgba=\"0.8 0.8 0.85 1\"/></default>\n"
     << "  </default>\n"
     << "  <worldbody>\n"
-    << "    <light pos=\"0 0.8 2.5\" dir=\"0 0 -1\"/>\n"
-    << "    <geom name=\"floor\" type=\"plane\" group=\"2\" pos=\"0 0 " << -D::kTableHeight
+    << "    <light pos=\"0 0.8 2.5\" dir=\"0 0 -1\"/>\n";
+  if (layout != nullptr) AppendTableAndObjects(*layout, &x);
+  AppendArm(&x);
+  return x.str();
+}
+
+void TabletopScene::AppendTableAndObjects(const TabletopLayout& layout, std::ostringstream* out) {
+  std::ostringstream& x = *out;
+  auto vec = [](const Eigen::Vector3d& v) {
+    std::ostringstream s;
+    s << std::setprecision(9) << v.x() << " " << v.y() << " " << v.z();
+    return s.str();
+  };
+  x << "    <geom name=\"floor\" type=\"plane\" group=\"2\" pos=\"0 0 " << -D::kTableHeight
     << "\" size=\"3 3 0.1\" rgba=\"0.6 0.6 0.6 1\"/>\n";
   const double tx = 0.5 * (D::kTableXMax - D::kTableXMin), ty = 0.5 * (D::kTableYMax - D::kTableYMin);
   const Eigen::Vector3d table_centre(0.5 * (D::kTableXMax + D::kTableXMin), 0.5 * (D::kTableYMax + D::kTableYMin),
@@ -236,6 +249,10 @@ std::string TabletopScene::MakeMjcf(const TabletopLayout& layout) {
         << " " << q.z() << "\" size=\"" << vec(p.size).c_str() << "\" rgba=\"" << GroupColour(o) << "\"/>\n";
     }
   }
+}
+
+void TabletopScene::AppendArm(std::ostringstream* out) {
+  std::ostringstream& x = *out;
   // The SCARA: a column beside the table's near edge, two links, the quill, the cup.
   x << "    <geom name=\"column\" class=\"arm\" type=\"cylinder\" fromto=\"0 0 " << -D::kTableHeight << " 0 0 "
     << D::kLinkHeight - 0.04 << "\" size=\"0.07\"/>\n"
@@ -267,7 +284,6 @@ std::string TabletopScene::MakeMjcf(const TabletopLayout& layout) {
     << "    <position name=\"quill\" joint=\"quill\" kp=\"2000\"/>\n"
     << "  </actuator>\n"
     << "</mujoco>\n";
-  return x.str();
 }
 
 mjModel_* TabletopScene::LoadModelFromString(const std::string& mjcf) {
@@ -350,6 +366,7 @@ TabletopScene::TabletopScene(const TabletopLayout& layout)
   obstacles_.push_back(table);
   obstacle_object_.push_back(-1);
 
+  for (const TabletopPrimitive& p : obstacles_) obstacle_radius_.push_back(p.BoundingRadius());
   geom_object_.assign(model_->ngeom, -1);
   for (int g = 0; g < model_->ngeom; ++g) {
     const char* name = mj_id2name(model_, mjOBJ_GEOM, g);
@@ -367,17 +384,35 @@ TabletopScene::TabletopScene(const TabletopLayout& layout)
 
 TabletopScene::~TabletopScene() { mj_deleteModel(model_); }
 
-TabletopScene::DataPtr TabletopScene::MakeData() const { return DataPtr(mj_makeData(model_)); }
+const mjModel_* TabletopScene::ArmModel() {
+  // The arm alone, loaded once and shared read-only (never freed: it lives as long as the process).
+  static const mjModel* arm = LoadModelFromString(Mjcf(nullptr));
+  return arm;
+}
+
+TabletopScene::DataPtr TabletopScene::MakeArmData() { return DataPtr(mj_makeData(ArmModel())); }
+
+Eigen::Vector3d TabletopScene::ArmCupPosition(mjData_* arm_data, const Eigen::Vector3d& q, Eigen::Matrix3d* jacobian) {
+  static const int cup_site = mj_name2id(ArmModel(), mjOBJ_SITE, "cup");
+  return CupPositionIn(ArmModel(), cup_site, arm_data, q, jacobian);
+}
 
 Eigen::Vector3d TabletopScene::CupPosition(mjData_* data, const Eigen::Vector3d& q, Eigen::Matrix3d* jacobian) const {
+  return CupPositionIn(model_, cup_site_, data, q, jacobian);
+}
+
+TabletopScene::DataPtr TabletopScene::MakeData() const { return DataPtr(mj_makeData(model_)); }
+
+Eigen::Vector3d TabletopScene::CupPositionIn(const mjModel_* model, int cup_site, mjData_* data,
+                                             const Eigen::Vector3d& q, Eigen::Matrix3d* jacobian) {
   for (int i = 0; i < 3; ++i) data->qpos[i] = q[i];
-  mj_kinematics(model_, data);
-  const Eigen::Vector3d p(data->site_xpos[3 * cup_site_], data->site_xpos[3 * cup_site_ + 1],
-                          data->site_xpos[3 * cup_site_ + 2]);
+  mj_kinematics(model, data);
+  const Eigen::Vector3d p(data->site_xpos[3 * cup_site], data->site_xpos[3 * cup_site + 1],
+                          data->site_xpos[3 * cup_site + 2]);
   if (jacobian != nullptr) {
-    mj_comPos(model_, data);  // mj_jac needs the com-based motion dofs
+    mj_comPos(model, data);  // mj_jac needs the com-based motion dofs
     mjtNum jacp[9];
-    mj_jacSite(model_, data, jacp, nullptr, cup_site_);
+    mj_jacSite(model, data, jacp, nullptr, cup_site);
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) (*jacobian)(r, c) = jacp[3 * r + c];
   }

@@ -23,6 +23,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <iosfwd>
 #include <memory>
 #include <string>
 #include <vector>
@@ -128,6 +129,8 @@ class TabletopScene {
   // Objects' parts and the table top, each with its object index (-1: table).
   const std::vector<TabletopPrimitive>& obstacles() const { return obstacles_; }
   const std::vector<int>& obstacle_object() const { return obstacle_object_; }
+  // BoundingRadius() of each obstacle, precomputed for the planner's pruning.
+  const std::vector<double>& obstacle_radius() const { return obstacle_radius_; }
 
   // Joint limits (q0, q1 radians; q2 metres).
   static Eigen::Vector3d JointLower();
@@ -145,6 +148,14 @@ class TabletopScene {
   // also d(cup)/dq (3 × 3, mj_jacSite).
   Eigen::Vector3d CupPosition(mjData_* data, const Eigen::Vector3d& q,
                               Eigen::Matrix3d* jacobian = nullptr) const;
+  // The same for the arm alone (a MuJoCo model without table and objects,
+  // shared by all scenes): the planner's many kinematics calls are cheaper
+  // without the scene's static geoms. arm_data from MakeArmData().
+  static Eigen::Vector3d ArmCupPosition(mjData_* arm_data, const Eigen::Vector3d& q,
+                                        Eigen::Matrix3d* jacobian = nullptr);
+  static DataPtr MakeArmData();
+  static const mjModel_* ArmModel();
+
   // The object under a point: mj_ray straight down from `point`, seeing only
   // the objects' geoms (group 0) and excluding the cup's body. Returns the
   // TabletopObject index, or -1 when the ray hits none (the table or nothing).
@@ -162,12 +173,19 @@ class TabletopScene {
   int ObjectOfGeom(int geom) const { return geom_object_[geom]; }
 
  private:
+  static std::string Mjcf(const TabletopLayout* layout);  // null: the arm alone
+  static void AppendTableAndObjects(const TabletopLayout& layout, std::ostringstream* out);
+  static void AppendArm(std::ostringstream* out);
+  static Eigen::Vector3d CupPositionIn(const mjModel_* model, int cup_site, mjData_* data, const Eigen::Vector3d& q,
+                                       Eigen::Matrix3d* jacobian);
+
   TabletopLayout layout_;
   std::string mjcf_;
   mjModel_* model_ = nullptr;
   std::vector<TabletopPlacedObject> objects_;
   std::vector<TabletopPrimitive> obstacles_;
   std::vector<int> obstacle_object_;
+  std::vector<double> obstacle_radius_;
   std::vector<int> geom_object_;
   int cup_site_ = -1;
   int cup_body_ = -1;

@@ -71,6 +71,13 @@ TEST(TabletopScene, InverseKinematicsAgreesWithMujocoAndJacobianWithFiniteDiffer
       EXPECT_LT((fd - jacobian.col(j)).norm(), 1e-6) << "joint " << j;
     }
   }
+  // The arm-only model the planner uses has the same kinematics.
+  auto arm = TabletopScene::MakeArmData();
+  const Eigen::Vector3d q(0.3, 1.2, -0.1);
+  Eigen::Matrix3d j_scene, j_arm;
+  EXPECT_LT((scene.CupPosition(data.get(), q, &j_scene) - TabletopScene::ArmCupPosition(arm.get(), q, &j_arm)).norm(),
+            1e-12);
+  EXPECT_LT((j_scene - j_arm).norm(), 1e-12);
   EXPECT_THROW(TabletopScene::InverseKinematics(Eigen::Vector3d(0, 2.0, 0.2)), InvalidArgument);
   EXPECT_THROW(TabletopScene::InverseKinematics(Eigen::Vector3d(0, 1.0, 0.9)), InvalidArgument);
 }
