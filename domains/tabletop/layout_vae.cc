@@ -1,13 +1,11 @@
 #include "domains/tabletop/layout_vae.h"
 
-#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <iterator>
 #include <numeric>
-#include <sstream>
 #include <utility>
 
 #include "common/check.h"
@@ -52,7 +50,8 @@ uint32_t GetU32(const std::string& in, size_t at) {
 // The occupancies of layouts, one column each.
 Eigen::MatrixXd Occupancies(const std::vector<TabletopLayout>& layouts) {
   Eigen::MatrixXd x(kTabletopOccupancySize, static_cast<Eigen::Index>(layouts.size()));
-  for (size_t i = 0; i < layouts.size(); ++i) x.col(static_cast<Eigen::Index>(i)) = LayoutOccupancy(layouts[i]);
+  for (size_t i = 0; i < layouts.size(); ++i)
+    x.col(static_cast<Eigen::Index>(i)) = LayoutOccupancy(layouts[i]);
   return x;
 }
 
@@ -105,7 +104,8 @@ LayoutVae LayoutVae::Load(const std::string& path) {
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   CRED_CHECK_ARG(!in.bad(), "cannot read layout VAE weights '" << path << "'");
   CRED_CHECK_ARG(bytes.size() >= kHeaderBytes, "'" << path << "' is truncated: " << bytes.size()
-                                                   << " bytes, the header alone is " << kHeaderBytes);
+                                                   << " bytes, the header alone is "
+                                                   << kHeaderBytes);
   CRED_CHECK_ARG(std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) == 0,
                  "'" << path << "' is not a layout VAE weights file (wrong magic)");
   const uint32_t version = GetU32(bytes, 8);
@@ -157,8 +157,9 @@ void LayoutVae::Save(const std::string& path) const {
 }
 
 LayoutVae::Encoding LayoutVae::Encode(const Eigen::VectorXd& occupancy) const {
-  CRED_CHECK_ARG(occupancy.size() == kTabletopOccupancySize,
-                 "occupancy has " << occupancy.size() << " entries, expected " << kTabletopOccupancySize);
+  CRED_CHECK_ARG(
+      occupancy.size() == kTabletopOccupancySize,
+      "occupancy has " << occupancy.size() << " entries, expected " << kTabletopOccupancySize);
   CRED_CHECK_ARG(occupancy.allFinite(), "occupancy holds NaN or Inf");
   const Eigen::MatrixXd h1 = Relu(AffineLayer::Forward(dense_[kConv1], occupancy));
   const Eigen::MatrixXd h2 = Relu(AffineLayer::Forward(dense_[kConv2], h1));
@@ -169,7 +170,8 @@ LayoutVae::Encoding LayoutVae::Encode(const Eigen::VectorXd& occupancy) const {
 }
 
 Eigen::VectorXd LayoutVae::Decode(const Eigen::VectorXd& z) const {
-  CRED_CHECK_ARG(z.size() == latent_dim_, "z has " << z.size() << " entries, expected " << latent_dim_);
+  CRED_CHECK_ARG(z.size() == latent_dim_,
+                 "z has " << z.size() << " entries, expected " << latent_dim_);
   CRED_CHECK_ARG(z.allFinite(), "z holds NaN or Inf");
   const Eigen::MatrixXd h4 = Relu(AffineLayer::Forward(dense_[kDecoderLinear], z));
   const Eigen::MatrixXd h5 = Relu(AffineLayer::Forward(dense_[kDeconv1], h4));
@@ -180,17 +182,20 @@ TabletopLayout LayoutVae::DecodeLayout(const Eigen::VectorXd& z) const {
   return AssignLayout(Decode(z));
 }
 
-LayoutVae::Loss LayoutVae::Evaluate(const Eigen::MatrixXd& occupancies, const Eigen::MatrixXd& epsilon,
-                                    double beta_kl, Eigen::VectorXd* gradient) const {
+LayoutVae::Loss LayoutVae::Evaluate(const Eigen::MatrixXd& occupancies,
+                                    const Eigen::MatrixXd& epsilon, double beta_kl,
+                                    Eigen::VectorXd* gradient) const {
   const Eigen::Index batch = occupancies.cols();
   CRED_CHECK_ARG(occupancies.rows() == kTabletopOccupancySize && batch > 0,
                  "occupancies are " << occupancies.rows() << "x" << batch << ", expected "
                                     << kTabletopOccupancySize << " rows and at least one column");
   CRED_CHECK_ARG(epsilon.rows() == latent_dim_ && epsilon.cols() == batch,
-                 "noise is " << epsilon.rows() << "x" << epsilon.cols() << ", expected " << latent_dim_
-                             << "x" << batch);
-  CRED_CHECK_ARG(occupancies.allFinite() && epsilon.allFinite(), "occupancies or noise hold NaN or Inf");
-  CRED_CHECK_ARG(std::isfinite(beta_kl) && beta_kl >= 0.0, "beta_kl " << beta_kl << " must be finite and >= 0");
+                 "noise is " << epsilon.rows() << "x" << epsilon.cols() << ", expected "
+                             << latent_dim_ << "x" << batch);
+  CRED_CHECK_ARG(occupancies.allFinite() && epsilon.allFinite(),
+                 "occupancies or noise hold NaN or Inf");
+  CRED_CHECK_ARG(std::isfinite(beta_kl) && beta_kl >= 0.0,
+                 "beta_kl " << beta_kl << " must be finite and >= 0");
 
   // Forward, keeping every layer's input for the backward pass.
   const Eigen::MatrixXd a1 = AffineLayer::Forward(dense_[kConv1], occupancies);
@@ -209,7 +214,8 @@ LayoutVae::Loss LayoutVae::Evaluate(const Eigen::MatrixXd& occupancies, const Ei
   const double scale = 1.0 / static_cast<double>(batch);
   Eigen::MatrixXd d_logits, d_mean, d_log_variance;
   Loss loss;
-  loss.reconstruction = scale * SigmoidCrossEntropy(logits, occupancies, gradient ? &d_logits : nullptr);
+  loss.reconstruction =
+      scale * SigmoidCrossEntropy(logits, occupancies, gradient ? &d_logits : nullptr);
   loss.kl = scale * GaussianKl(mean, log_variance, gradient ? &d_mean : nullptr,
                                gradient ? &d_log_variance : nullptr);
   loss.total = loss.reconstruction + beta_kl * loss.kl;
@@ -220,33 +226,37 @@ LayoutVae::Loss LayoutVae::Evaluate(const Eigen::MatrixXd& occupancies, const Ei
   d_logits *= scale;
   d_mean *= beta_kl * scale;
   d_log_variance *= beta_kl * scale;
-  const Eigen::MatrixXd d_h5 = layers_[kDeconv2].Backward(dense_[kDeconv2], h5, d_logits, slice(kDeconv2));
+  const Eigen::MatrixXd d_h5 =
+      layers_[kDeconv2].Backward(dense_[kDeconv2], h5, d_logits, slice(kDeconv2));
   const Eigen::MatrixXd d_h4 =
       layers_[kDeconv1].Backward(dense_[kDeconv1], h4, ReluBackward(a5, d_h5), slice(kDeconv1));
-  const Eigen::MatrixXd d_z = layers_[kDecoderLinear].Backward(dense_[kDecoderLinear], z,
-                                                               ReluBackward(a4, d_h4), slice(kDecoderLinear));
+  const Eigen::MatrixXd d_z = layers_[kDecoderLinear].Backward(
+      dense_[kDecoderLinear], z, ReluBackward(a4, d_h4), slice(kDecoderLinear));
   ReparameterizeBackward(log_variance, epsilon, d_z, &d_mean, &d_log_variance);
   const Eigen::MatrixXd d_h2 =
       layers_[kMeanHead].Backward(dense_[kMeanHead], h2, d_mean, slice(kMeanHead)) +
       layers_[kLogVarianceHead].Backward(dense_[kLogVarianceHead], h2, d_log_variance,
                                          slice(kLogVarianceHead));
-  const Eigen::MatrixXd d_h1 = layers_[kConv2].Backward(dense_[kConv2], h1, ReluBackward(a2, d_h2), slice(kConv2));
+  const Eigen::MatrixXd d_h1 =
+      layers_[kConv2].Backward(dense_[kConv2], h1, ReluBackward(a2, d_h2), slice(kConv2));
   layers_[kConv1].Backward(dense_[kConv1], occupancies, ReluBackward(a1, d_h1), slice(kConv1));
   return loss;
 }
 
-std::string DefaultLayoutVaePath() { return std::string(CRED_TABLETOP_DATA_DIR) + "/layout_vae.bin"; }
+std::string DefaultLayoutVaePath() {
+  return std::string(CRED_TABLETOP_DATA_DIR) + "/layout_vae.bin";
+}
 
 uint64_t TrainingLayoutSeed(uint64_t seed, int64_t index) {
   CRED_CHECK_ARG(seed < (uint64_t{1} << 31), "training seed " << seed << " must be below 2^31");
-  CRED_CHECK_ARG(index >= 0 && index < (int64_t{1} << 32), "training layout index " << index
-                                                               << " outside [0, 2^32)");
+  CRED_CHECK_ARG(index >= 0 && index < (int64_t{1} << 32),
+                 "training layout index " << index << " outside [0, 2^32)");
   return (seed << 32) | static_cast<uint64_t>(index);
 }
 
 uint64_t HeldOutLayoutSeed(int64_t index) {
-  CRED_CHECK_ARG(index >= 0 && index < (int64_t{1} << 62), "held-out layout index " << index
-                                                               << " outside [0, 2^62)");
+  CRED_CHECK_ARG(index >= 0 && index < (int64_t{1} << 62),
+                 "held-out layout index " << index << " outside [0, 2^62)");
   return (uint64_t{1} << 63) + static_cast<uint64_t>(index);
 }
 
@@ -258,13 +268,15 @@ std::vector<TabletopLayout> HeldOutLayouts(int count) {
   return layouts;
 }
 
-LayoutVaeAccuracy ReconstructionAccuracy(const LayoutVae& vae, const std::vector<TabletopLayout>& layouts) {
+LayoutVaeAccuracy ReconstructionAccuracy(const LayoutVae& vae,
+                                         const std::vector<TabletopLayout>& layouts) {
   CRED_CHECK_ARG(!layouts.empty(), "no layouts to reconstruct");
   int64_t cells_right = 0, objects_right = 0, layouts_right = 0;
   for (const TabletopLayout& layout : layouts) {
     const Eigen::VectorXd occupancy = LayoutOccupancy(layout);
     const Eigen::VectorXd p = vae.Decode(vae.Encode(occupancy).mean);
-    for (int i = 0; i < kTabletopOccupancySize; ++i) cells_right += (p[i] > 0.5) == (occupancy[i] > 0.5);
+    for (int i = 0; i < kTabletopOccupancySize; ++i)
+      cells_right += (p[i] > 0.5) == (occupancy[i] > 0.5);
     const TabletopLayout decoded = AssignLayout(p);
     for (int o = 0; o < kTabletopObjects; ++o) objects_right += decoded.cell[o] == layout.cell[o];
     layouts_right += decoded == layout;
@@ -276,13 +288,15 @@ LayoutVaeAccuracy ReconstructionAccuracy(const LayoutVae& vae, const std::vector
 
 LayoutVaeTrainer::LayoutVaeTrainer(const Options& options) : options_(options) {
   CRED_CHECK_ARG(options.layouts > 0, "layouts " << options.layouts << " must be positive");
-  CRED_CHECK_ARG(options.held_out_layouts > 0, "held_out_layouts " << options.held_out_layouts
-                                                                   << " must be positive");
+  CRED_CHECK_ARG(options.held_out_layouts > 0,
+                 "held_out_layouts " << options.held_out_layouts << " must be positive");
   CRED_CHECK_ARG(options.epochs > 0, "epochs " << options.epochs << " must be positive");
   CRED_CHECK_ARG(options.batch_size > 0 && options.batch_size <= options.layouts,
-                 "batch_size " << options.batch_size << " must be in [1, layouts = " << options.layouts << "]");
+                 "batch_size " << options.batch_size
+                               << " must be in [1, layouts = " << options.layouts << "]");
   CRED_CHECK_ARG(std::isfinite(options.learning_rate) && options.learning_rate > 0.0 &&
-                     std::isfinite(options.final_learning_rate) && options.final_learning_rate > 0.0,
+                     std::isfinite(options.final_learning_rate) &&
+                     options.final_learning_rate > 0.0,
                  "learning rates " << options.learning_rate << " -> " << options.final_learning_rate
                                    << " must be positive");
   CRED_CHECK_ARG(std::isfinite(options.beta_kl) && options.beta_kl >= 0.0,
@@ -298,7 +312,8 @@ LayoutVaeTrainer::Summary LayoutVaeTrainer::Train(
 
   std::vector<TabletopLayout> training;
   training.reserve(o.layouts);
-  for (int i = 0; i < o.layouts; ++i) training.push_back(RandomLayout(TrainingLayoutSeed(o.seed, i)));
+  for (int i = 0; i < o.layouts; ++i)
+    training.push_back(RandomLayout(TrainingLayoutSeed(o.seed, i)));
   const Eigen::MatrixXd x = Occupancies(training);
   const std::vector<TabletopLayout> held_out = HeldOutLayouts(o.held_out_layouts);
   const Eigen::MatrixXd x_held_out = Occupancies(held_out);
@@ -307,7 +322,8 @@ LayoutVaeTrainer::Summary LayoutVaeTrainer::Train(
   SplitMix64 order_rng(StreamSeed(o.seed, 0));
   SplitMix64 noise_rng(StreamSeed(o.seed, 1));
   SplitMix64 held_out_noise_rng(StreamSeed(o.seed, 2));
-  const Eigen::MatrixXd held_out_noise = NormalNoise(vae->latent_dim(), o.held_out_layouts, &held_out_noise_rng);
+  const Eigen::MatrixXd held_out_noise =
+      NormalNoise(vae->latent_dim(), o.held_out_layouts, &held_out_noise_rng);
 
   Summary summary;
   summary.initial_held_out = vae->Evaluate(x_held_out, held_out_noise, o.beta_kl);
@@ -317,7 +333,8 @@ LayoutVaeTrainer::Summary LayoutVaeTrainer::Train(
   const int n = vae->num_parameters();
   Eigen::VectorXd m = Eigen::VectorXd::Zero(n), v = Eigen::VectorXd::Zero(n), gradient(n);
   Eigen::VectorXd parameters = vae->parameters();
-  const int batches = o.layouts / o.batch_size;  // the remainder of a shuffle waits for the next epoch
+  const int batches =
+      o.layouts / o.batch_size;  // the remainder of a shuffle waits for the next epoch
   const int64_t total_steps = static_cast<int64_t>(batches) * o.epochs;
 
   std::vector<int> order(o.layouts);
@@ -335,16 +352,18 @@ LayoutVaeTrainer::Summary LayoutVaeTrainer::Train(
       train.total += loss.total / batches;
 
       // Cosine decay from learning_rate to final_learning_rate over the run.
-      const double progress_fraction = static_cast<double>(summary.steps) / static_cast<double>(total_steps);
-      const double rate = o.final_learning_rate + 0.5 * (o.learning_rate - o.final_learning_rate) *
-                                                      (1.0 + std::cos(3.141592653589793 * progress_fraction));
+      const double progress_fraction =
+          static_cast<double>(summary.steps) / static_cast<double>(total_steps);
+      const double rate =
+          o.final_learning_rate + 0.5 * (o.learning_rate - o.final_learning_rate) *
+                                      (1.0 + std::cos(3.141592653589793 * progress_fraction));
       ++summary.steps;
       m = beta1 * m + (1.0 - beta1) * gradient;
       v = beta2 * v + (1.0 - beta2) * gradient.cwiseAbs2();
       const double correction1 = 1.0 - std::pow(beta1, static_cast<double>(summary.steps));
       const double correction2 = 1.0 - std::pow(beta2, static_cast<double>(summary.steps));
-      parameters.array() -= rate * (m.array() / correction1) /
-                            ((v.array() / correction2).sqrt() + adam_epsilon);
+      parameters.array() -=
+          rate * (m.array() / correction1) / ((v.array() / correction2).sqrt() + adam_epsilon);
       vae->SetParameters(parameters);
     }
     EpochReport report;
@@ -352,7 +371,8 @@ LayoutVaeTrainer::Summary LayoutVaeTrainer::Train(
     report.train = train;
     report.held_out = vae->Evaluate(x_held_out, held_out_noise, o.beta_kl);
     report.accuracy = ReconstructionAccuracy(*vae, held_out);
-    report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    report.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     summary.final = report;
     if (progress) progress(report);
   }

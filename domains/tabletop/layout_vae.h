@@ -21,10 +21,14 @@
 // Loss per layout (the negative ELBO, β-weighted): the binary cross-entropy of
 // the 112 decoded cell probabilities against the occupancy, plus
 // β · KL(q(z | x) ‖ N(0, I)), with z = μ + σ ⊙ ε (one ε per layout and step).
-// β < 1 (default 0.1, LayoutVaeTrainer::Options) buys the exact reconstruction
-// the domain needs: a layout carries log₂(16!/9!) ≈ 25.8 bits, which β = 1
-// prices at parity with the reconstruction gain, so a β = 1 VAE blurs layouts.
-// Optimiser Adam.
+// β ≪ 1 (default 0.01, LayoutVaeTrainer::Options) buys the exact
+// reconstruction the domain needs: a layout carries log₂(16!/9!) ≈ 25.8 bits,
+// which β = 1 prices at parity with the reconstruction gain, so the KL term
+// squeezes layouts together. Measured (100k layouts, 10 epochs): β = 0.1 puts
+// 80 % of held-out objects back in their cell, β = 0.01 97.5 %. The price is
+// a posterior further from N(0, I) (KL ≈ 70 nats); the decoder still maps
+// prior samples and box corners to valid and varied layouts (the tests check).
+// Optimiser Adam, step size decayed by a cosine.
 //
 // Decoding to a layout: Decode(z) gives independent per-(object, cell)
 // probabilities; DecodeLayout(z) = AssignLayout(Decode(z)), the one-to-one
@@ -44,8 +48,16 @@
 // Parameters live as double in memory and are stored as float32, so a loaded
 // model saves back to the same bytes.
 //
-// The committed file, domains/tabletop/data/layout_vae.bin, was trained with
-//   nice cred-train-vae --out domains/tabletop/data/layout_vae.bin (TODO: figures)
+// The committed file, domains/tabletop/data/layout_vae.bin (243,536 bytes), was
+// trained with the defaults:
+//   nice cred-train-vae --out domains/tabletop/data/layout_vae.bin
+// (2·10⁵ layouts, 25 epochs, batch 64, Adam 3e-3 → 1e-4, β = 0.01, seed 0,
+// init seed 0; 78,125 steps, 471 s wall on one shared core). Final figures:
+// training loss 0.882 (BCE 0.257, KL 62.5); on the 1000 held-out layouts
+// loss 0.889 (BCE 0.263, KL 62.6) and reconstruction from the encoder mean
+// cell 0.9995, object 0.9999, layout 0.9990. Training is deterministic given
+// its seeds, the compiler and its flags (floating-point order may differ
+// between builds).
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -117,10 +129,10 @@ class LayoutVae {
   explicit LayoutVae(int latent_dim);  // zero parameters, dense_ not assembled
 
   int latent_dim_;
-  std::vector<AffineLayer> layers_;             // file order
-  std::vector<int> offsets_;                    // each layer's first parameter
+  std::vector<AffineLayer> layers_;  // file order
+  std::vector<int> offsets_;         // each layer's first parameter
   Eigen::VectorXd parameters_;
-  std::vector<AffineLayer::Dense> dense_;       // assembled from parameters_
+  std::vector<AffineLayer::Dense> dense_;  // assembled from parameters_
 };
 
 // The committed trained file: std::string(CRED_TABLETOP_DATA_DIR) + "/layout_vae.bin".
@@ -129,8 +141,8 @@ std::string DefaultLayoutVaePath();
 // Layouts the VAE is trained on and judged on. Training layout i of a run
 // with seed s is RandomLayout(s · 2³² + i) (s < 2³¹, i < 2³²); held-out
 // layout j is RandomLayout(2⁶³ + j). The seeds never meet, so held-out
-// layouts are unseen up to chance repeats (the training set of 10⁵ layouts
-// covers 0.2 % of the 16!/9! ≈ 5.8·10⁷ valid ones).
+// layouts are unseen up to chance repeats (the default training set of
+// 2·10⁵ layouts covers 0.35 % of the 16!/9! ≈ 5.8·10⁷ valid ones).
 uint64_t TrainingLayoutSeed(uint64_t seed, int64_t index);
 uint64_t HeldOutLayoutSeed(int64_t index);
 std::vector<TabletopLayout> HeldOutLayouts(int count);
@@ -148,24 +160,24 @@ LayoutVaeAccuracy ReconstructionAccuracy(const LayoutVae& vae,
 class LayoutVaeTrainer {
  public:
   struct Options {
-    int layouts = 100000;          // training layouts (TrainingLayoutSeed(seed, i))
-    int held_out_layouts = 1000;   // judged after every epoch (HeldOutLayouts)
-    int epochs = 40;
+    int layouts = 200000;         // training layouts (TrainingLayoutSeed(seed, i))
+    int held_out_layouts = 1000;  // judged after every epoch (HeldOutLayouts)
+    int epochs = 25;
     int batch_size = 64;
-    double learning_rate = 2e-3;        // Adam step size at the start …
+    double learning_rate = 3e-3;        // Adam step size at the start …
     double final_learning_rate = 1e-4;  // … decayed by a cosine to this at the end
-    double beta_kl = 0.1;               // β, the weight of the KL term
+    double beta_kl = 0.01;              // β, the weight of the KL term (see the top)
     // Layout set, batch order and reparameterisation noise. The initial
     // weights are the model's own (LayoutVae::Options::seed).
     uint64_t seed = 0;
   };
 
   struct EpochReport {
-    int epoch = 0;                 // 1-based
-    LayoutVae::Loss train;         // mean over the epoch's batches
-    LayoutVae::Loss held_out;      // on the held-out layouts, fixed noise
-    LayoutVaeAccuracy accuracy;    // held-out reconstruction
-    double seconds = 0.0;          // since training started
+    int epoch = 0;               // 1-based
+    LayoutVae::Loss train;       // mean over the epoch's batches
+    LayoutVae::Loss held_out;    // on the held-out layouts, fixed noise
+    LayoutVaeAccuracy accuracy;  // held-out reconstruction
+    double seconds = 0.0;        // since training started
   };
 
   struct Summary {

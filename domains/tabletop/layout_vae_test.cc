@@ -2,10 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <iterator>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -39,7 +43,8 @@ void ExpectInvalid(F&& f, const std::vector<std::string>& parts) {
     f();
     ADD_FAILURE() << "no exception";
   } catch (const InvalidArgument& e) {
-    for (const std::string& part : parts) EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+    for (const std::string& part : parts)
+      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
   }
 }
 
@@ -63,7 +68,8 @@ TEST(LayoutVae, LossGradientMatchesFiniteDifferences) {
   // parameter vector, plus its last 20 (the output biases among them).
   std::vector<int> coordinates;
   const int n = vae.num_parameters();
-  for (int k = 0; k < 600; ++k) coordinates.push_back(static_cast<int>(int64_t{k} * n / 600 + rng.Below(n / 600)));
+  for (int k = 0; k < 600; ++k)
+    coordinates.push_back(static_cast<int>(int64_t{k} * n / 600 + rng.Below(n / 600)));
   for (int k = n - 20; k < n; ++k) coordinates.push_back(k);
   Eigen::VectorXd analytic(coordinates.size()), numeric(coordinates.size());
   Eigen::VectorXd p = vae.parameters();
@@ -113,8 +119,8 @@ TEST(LayoutVae, CommittedFileReconstructsHeldOutLayouts) {
   ASSERT_EQ(vae.latent_dim(), 20);
   const std::vector<TabletopLayout> held_out = HeldOutLayouts(1000);
   const LayoutVaeAccuracy accuracy = ReconstructionAccuracy(vae, held_out);
-  std::printf("held-out reconstruction of 1000 layouts: cell %.4f, object %.4f, layout %.4f\n", accuracy.cell,
-              accuracy.object, accuracy.layout);
+  std::printf("held-out reconstruction of 1000 layouts: cell %.4f, object %.4f, layout %.4f\n",
+              accuracy.cell, accuracy.object, accuracy.layout);
   RecordProperty("cell_accuracy", std::to_string(accuracy.cell));
   RecordProperty("object_accuracy", std::to_string(accuracy.object));
   RecordProperty("layout_accuracy", std::to_string(accuracy.layout));
@@ -269,8 +275,10 @@ TEST(LayoutVae, ChecksItsInputs) {
   LayoutVae copy = vae;
   EXPECT_THROW(copy.SetParameters(p), InvalidArgument);
   EXPECT_THROW(copy.SetParameters(Eigen::VectorXd::Zero(3)), InvalidArgument);
-  EXPECT_THROW(vae.Evaluate(Eigen::MatrixXd::Zero(112, 2), Eigen::MatrixXd::Zero(20, 3), 0.1), InvalidArgument);
-  EXPECT_THROW(vae.Evaluate(Eigen::MatrixXd::Zero(112, 2), Eigen::MatrixXd::Zero(20, 2), -1.0), InvalidArgument);
+  EXPECT_THROW(vae.Evaluate(Eigen::MatrixXd::Zero(112, 2), Eigen::MatrixXd::Zero(20, 3), 0.1),
+               InvalidArgument);
+  EXPECT_THROW(vae.Evaluate(Eigen::MatrixXd::Zero(112, 2), Eigen::MatrixXd::Zero(20, 2), -1.0),
+               InvalidArgument);
   LayoutVaeTrainer::Options bad;
   bad.batch_size = 0;
   EXPECT_THROW(LayoutVaeTrainer{bad}, InvalidArgument);
@@ -285,8 +293,8 @@ TEST(LayoutVaeTrainer, AShortRunLowersTheHeldOutLoss) {
   options.seed = 5;
   LayoutVae vae({20, 5});
   int reports = 0;
-  const LayoutVaeTrainer::Summary summary =
-      LayoutVaeTrainer(options).Train(&vae, [&](const LayoutVaeTrainer::EpochReport& r) { EXPECT_EQ(r.epoch, ++reports); });
+  const LayoutVaeTrainer::Summary summary = LayoutVaeTrainer(options).Train(
+      &vae, [&](const LayoutVaeTrainer::EpochReport& r) { EXPECT_EQ(r.epoch, ++reports); });
   EXPECT_EQ(reports, 2);
   EXPECT_EQ(summary.steps, 200);
   EXPECT_LT(summary.final.held_out.total, 0.8 * summary.initial_held_out.total)

@@ -65,8 +65,7 @@ class AffineLayer {
   static Eigen::MatrixXd Forward(const Dense& dense, const Eigen::MatrixXd& x);
   // Given the forward input x and dL/dy, adds dL/d(parameters) to
   // *parameter_gradient (num_parameters() entries) and returns dL/dx.
-  Eigen::MatrixXd Backward(const Dense& dense, const Eigen::MatrixXd& x,
-                           const Eigen::MatrixXd& dy,
+  Eigen::MatrixXd Backward(const Dense& dense, const Eigen::MatrixXd& x, const Eigen::MatrixXd& dy,
                            Eigen::Ref<Eigen::VectorXd> parameter_gradient) const;
 
  private:

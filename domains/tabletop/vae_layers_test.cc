@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
+#include <utility>
 
 #include "common/check.h"
 #include "domains/navigation/splitmix.h"
@@ -19,8 +21,8 @@ Eigen::MatrixXd Random(int rows, int cols, SplitMix64* rng, double scale = 1.0) 
 }
 
 // Central difference of f at x along every coordinate.
-Eigen::MatrixXd NumericGradient(const std::function<double(const Eigen::MatrixXd&)>& f, Eigen::MatrixXd x,
-                                double h = 1e-6) {
+Eigen::MatrixXd NumericGradient(const std::function<double(const Eigen::MatrixXd&)>& f,
+                                Eigen::MatrixXd x, double h = 1e-6) {
   Eigen::MatrixXd g(x.rows(), x.cols());
   for (Eigen::Index i = 0; i < x.size(); ++i) {
     const double saved = x(i);
@@ -64,13 +66,14 @@ Eigen::MatrixXd DirectConv(const AffineLayer::ConvShape& s, const Eigen::VectorX
 
 TEST(AffineLayer, ConvolutionMatchesItsDefinition) {
   SplitMix64 rng(1);
-  for (const AffineLayer::ConvShape s : {AffineLayer::ConvShape{7, 32, 3, 2, 1, 4},
-                                         AffineLayer::ConvShape{32, 64, 3, 2, 1, 2},
-                                         AffineLayer::ConvShape{2, 3, 3, 1, 1, 5}}) {
+  for (const AffineLayer::ConvShape s :
+       {AffineLayer::ConvShape{7, 32, 3, 2, 1, 4}, AffineLayer::ConvShape{32, 64, 3, 2, 1, 2},
+        AffineLayer::ConvShape{2, 3, 3, 1, 1, 5}}) {
     const AffineLayer conv = AffineLayer::Conv(s);
     const Eigen::VectorXd params = Random(conv.num_parameters(), 1, &rng);
     const Eigen::MatrixXd x = Random(conv.in_dim(), 3, &rng);
-    EXPECT_LT((AffineLayer::Forward(conv.Assemble(params), x) - DirectConv(s, params, x)).norm(), 1e-10);
+    EXPECT_LT((AffineLayer::Forward(conv.Assemble(params), x) - DirectConv(s, params, x)).norm(),
+              1e-10);
   }
 }
 
@@ -79,8 +82,10 @@ TEST(AffineLayer, TransposedConvolutionIsTheAdjointOfConvolution) {
   // ConvTranspose(64 -> 32, 1x1 -> 2x2) and ConvTranspose(32 -> 7, 2x2 -> 4x4)
   // against Conv(32 -> 64, 2x2 -> 1x1) and Conv(7 -> 32, 4x4 -> 2x2) with the
   // same kernels: A_transposed = A_convᵀ.
-  for (const auto& [t, c] : {std::pair{AffineLayer::ConvShape{64, 32, 4, 2, 1, 1}, AffineLayer::ConvShape{32, 64, 4, 2, 1, 2}},
-                             std::pair{AffineLayer::ConvShape{32, 7, 4, 2, 1, 2}, AffineLayer::ConvShape{7, 32, 4, 2, 1, 4}}}) {
+  for (const auto& [t, c] : {std::pair{AffineLayer::ConvShape{64, 32, 4, 2, 1, 1},
+                                       AffineLayer::ConvShape{32, 64, 4, 2, 1, 2}},
+                             std::pair{AffineLayer::ConvShape{32, 7, 4, 2, 1, 2},
+                                       AffineLayer::ConvShape{7, 32, 4, 2, 1, 4}}}) {
     const AffineLayer transposed = AffineLayer::ConvTranspose(t);
     const AffineLayer conv = AffineLayer::Conv(c);
     ASSERT_EQ(transposed.num_weights(), conv.num_weights());
@@ -115,8 +120,9 @@ TEST(AffineLayer, RejectsShapesThatDoNotFit) {
   EXPECT_THROW(AffineLayer::ConvTranspose({1, 1, 1, 1, 1, 1}), InvalidArgument);  // no output
   const AffineLayer linear = AffineLayer::Linear(3, 2);
   EXPECT_THROW(linear.Assemble(Eigen::VectorXd::Zero(7)), InvalidArgument);
-  EXPECT_THROW(AffineLayer::Forward(linear.Assemble(Eigen::VectorXd::Zero(8)), Eigen::MatrixXd::Zero(4, 1)),
-               InvalidArgument);
+  EXPECT_THROW(
+      AffineLayer::Forward(linear.Assemble(Eigen::VectorXd::Zero(8)), Eigen::MatrixXd::Zero(4, 1)),
+      InvalidArgument);
 }
 
 // Backward of L = Σ R ⊙ layer(x) against central differences, in the
@@ -140,10 +146,13 @@ void CheckAffineBackward(const AffineLayer& layer, uint64_t seed) {
   EXPECT_LT(RelativeError(d_x, NumericGradient(loss_of_input, x)), 1e-7);
 }
 
-TEST(AffineLayer, LinearBackwardMatchesFiniteDifferences) { CheckAffineBackward(AffineLayer::Linear(6, 4), 3); }
+TEST(AffineLayer, LinearBackwardMatchesFiniteDifferences) {
+  CheckAffineBackward(AffineLayer::Linear(6, 4), 3);
+}
 
 TEST(AffineLayer, ConvolutionBackwardMatchesFiniteDifferences) {
-  CheckAffineBackward(AffineLayer::Conv({3, 4, 3, 2, 1, 4}), 4);  // the VAE's first shape, fewer channels
+  CheckAffineBackward(AffineLayer::Conv({3, 4, 3, 2, 1, 4}),
+                      4);  // the VAE's first shape, fewer channels
   CheckAffineBackward(AffineLayer::Conv({4, 5, 3, 2, 1, 2}), 5);  // its second
 }
 
@@ -178,7 +187,8 @@ TEST(SigmoidCrossEntropy, MatchesTheDefinitionAndItsGradient) {
   targets(0, 0) = 0.0;
   targets(1, 0) = 1.0;
   const Eigen::ArrayXXd p = Sigmoid(logits).array();
-  const double direct = -(targets.array() * p.log() + (1.0 - targets.array()) * (1.0 - p).log()).sum();
+  const double direct =
+      -(targets.array() * p.log() + (1.0 - targets.array()) * (1.0 - p).log()).sum();
   Eigen::MatrixXd d_logits;
   EXPECT_NEAR(SigmoidCrossEntropy(logits, targets, &d_logits), direct, 1e-10);
   const auto f = [&](const Eigen::MatrixXd& l) { return SigmoidCrossEntropy(l, targets); };
@@ -195,17 +205,22 @@ TEST(SigmoidCrossEntropy, StaysFiniteForSaturatedLogits) {
 TEST(GaussianKl, IsZeroAtThePriorAndMatchesItsGradient) {
   EXPECT_EQ(GaussianKl(Eigen::MatrixXd::Zero(3, 2), Eigen::MatrixXd::Zero(3, 2)), 0.0);
   // One dimension, μ = 1, σ² = e: −½(1 + 1 − 1 − e).
-  EXPECT_NEAR(GaussianKl(Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Ones(1, 1)), 0.5 * (std::exp(1.0) - 1.0),
-              1e-12);
+  EXPECT_NEAR(GaussianKl(Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Ones(1, 1)),
+              0.5 * (std::exp(1.0) - 1.0), 1e-12);
   SplitMix64 rng(10);
   const Eigen::MatrixXd mean = Random(4, 3, &rng), log_variance = Random(4, 3, &rng);
   Eigen::MatrixXd d_mean, d_log_variance;
   GaussianKl(mean, log_variance, &d_mean, &d_log_variance);
-  EXPECT_LT(RelativeError(d_mean, NumericGradient([&](const Eigen::MatrixXd& m) { return GaussianKl(m, log_variance); }, mean)),
-            1e-8);
-  EXPECT_LT(RelativeError(d_log_variance,
-                          NumericGradient([&](const Eigen::MatrixXd& lv) { return GaussianKl(mean, lv); }, log_variance)),
-            1e-8);
+  EXPECT_LT(
+      RelativeError(
+          d_mean, NumericGradient(
+                      [&](const Eigen::MatrixXd& m) { return GaussianKl(m, log_variance); }, mean)),
+      1e-8);
+  EXPECT_LT(
+      RelativeError(d_log_variance,
+                    NumericGradient([&](const Eigen::MatrixXd& lv) { return GaussianKl(mean, lv); },
+                                    log_variance)),
+      1e-8);
 }
 
 TEST(Reparameterize, BackwardMatchesFiniteDifferences) {
@@ -215,7 +230,8 @@ TEST(Reparameterize, BackwardMatchesFiniteDifferences) {
   // z = μ + σ ε elementwise.
   EXPECT_NEAR(Reparameterize(mean, log_variance, epsilon)(2, 1),
               mean(2, 1) + std::exp(0.5 * log_variance(2, 1)) * epsilon(2, 1), 1e-15);
-  Eigen::MatrixXd d_mean = Eigen::MatrixXd::Zero(4, 3), d_log_variance = Eigen::MatrixXd::Zero(4, 3);
+  Eigen::MatrixXd d_mean = Eigen::MatrixXd::Zero(4, 3),
+                  d_log_variance = Eigen::MatrixXd::Zero(4, 3);
   ReparameterizeBackward(log_variance, epsilon, r, &d_mean, &d_log_variance);
   const auto f_mean = [&](const Eigen::MatrixXd& m) {
     return (r.array() * Reparameterize(m, log_variance, epsilon).array()).sum();
