@@ -5,6 +5,7 @@
 #include "common/check.h"
 #include "domains/lunar_lander/lunar_lander_domain.h"
 #include "domains/navigation/navigation_domain.h"
+#include "domains/tabletop/tabletop_domain.h"
 
 namespace cred {
 namespace {
@@ -70,10 +71,31 @@ std::unique_ptr<Domain> MakeLunarLander(const nlohmann::json& config) {
   return std::make_unique<LunarLanderDomain>(options);
 }
 
+std::unique_ptr<Domain> MakeTabletop(const nlohmann::json& config) {
+  static const std::vector<std::string> kKeys = {"name", "vae", "features", "chomp_waypoints",
+                                                 "chomp_iterations"};
+  for (auto it = config.begin(); it != config.end(); ++it) {
+    CRED_CHECK_ARG(std::find(kKeys.begin(), kKeys.end(), it.key()) != kKeys.end(),
+                   "unknown tabletop config key '" << it.key() << "'");
+  }
+  TabletopDomain::Options options;
+  try {
+    if (config.contains("vae")) options.vae_path = config.at("vae").get<std::string>();
+    if (config.contains("features")) options.feature_set = config.at("features").get<std::string>();
+    if (config.contains("chomp_waypoints"))
+      options.planner.waypoints = config.at("chomp_waypoints").get<int>();
+    if (config.contains("chomp_iterations"))
+      options.planner.iterations = config.at("chomp_iterations").get<int>();
+  } catch (const nlohmann::json::exception& e) {
+    CRED_CHECK_ARG(false, "bad tabletop config " << config.dump() << ": " << e.what());
+  }
+  return std::make_unique<TabletopDomain>(options);
+}
+
 }  // namespace
 
 const std::vector<std::string>& DomainNames() {
-  static const std::vector<std::string> kNames = {"navigation", "lunar-lander"};
+  static const std::vector<std::string> kNames = {"navigation", "lunar-lander", "tabletop"};
   return kNames;
 }
 
@@ -95,6 +117,14 @@ nlohmann::json DefaultDomainConfig(const std::string& name) {
             {"cem_population", d.planner.population},
             {"cem_elites", d.planner.elites}};
   }
+  if (name == "tabletop") {
+    const TabletopDomain::Options d;
+    return {{"name", "tabletop"},
+            {"vae", d.vae_path},
+            {"features", d.feature_set},
+            {"chomp_waypoints", d.planner.waypoints},
+            {"chomp_iterations", d.planner.iterations}};
+  }
   std::string valid;
   for (const auto& n : DomainNames()) valid += (valid.empty() ? "" : ", ") + n;
   CRED_CHECK_ARG(false, "unknown domain '" << name << "' (valid: " << valid << ")");
@@ -107,6 +137,7 @@ std::unique_ptr<Domain> MakeDomain(const nlohmann::json& config) {
   const std::string name = config["name"].get<std::string>();
   if (name == "navigation") return MakeNavigation(config);
   if (name == "lunar-lander") return MakeLunarLander(config);
+  if (name == "tabletop") return MakeTabletop(config);
   DefaultDomainConfig(name);  // throws, listing the valid names
   return nullptr;
 }

@@ -9,8 +9,12 @@
 //    "gamma": 1.0, "horizon": 0}
 //
 //   {"name": "lunar-lander", "seed": 0, "turbulence_power": 0.0,
-//    "default_wind_power": 10.0, "cem_iterations": 6, "cem_population": 16,
+//    "default_wind_power": 10.0, "cem_iterations": 4, "cem_population": 12,
 //    "cem_elites": 4}
+//
+//   {"name": "tabletop", "vae": "<layout VAE weights file>",
+//    "features": "groups" | "objects", "chomp_waypoints": 32,
+//    "chomp_iterations": 30}
 
 #include <memory>
 #include <string>
