@@ -103,8 +103,9 @@ TEST(PipelineTest, TenRoundCredSessionIsRecordedAndLearns) {
     EXPECT_GT(r.wall_ms, 0.0);
   }
   // The belief learns: accuracy rises over the session. (Issue 4 asks for a
-  // final r > 0.8; on the default map CRED reaches 0.74-0.83 at round 10
-  // depending on the seed, 0.79 for this one, so the bound asserted is 0.7.)
+  // final r > 0.8; on the default map CRED reaches 0.72-0.83 at round 10
+  // over session seeds 0-11, mean 0.79, 0.79 for this one, so the bound
+  // asserted is 0.7.)
   EXPECT_GT(*rounds.back().accuracy, *rounds.front().accuracy + 0.1);
   EXPECT_GT(*rounds.back().accuracy, 0.7);
   EXPECT_FALSE(store.LoadMessages("pipeline-ten").empty());
