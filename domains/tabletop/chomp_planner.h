@@ -49,7 +49,7 @@ struct TabletopMeasurement {
   // Per object, the fraction of the N waypoints at which the ray cast down
   // from the cup's bottom hits it.
   Eigen::VectorXd over = Eigen::VectorXd::Zero(kTabletopObjects);
-  // Length of the cup's 3-D polyline / kReferenceLength.
+  // Length of the cup's 3-D polyline / ReferenceLength().
   double length_ratio = 0.0;
   std::vector<Eigen::Vector3d> cup;  // the cup's centre at each waypoint
   static double ReferenceLength();   // |goal − start| of the cup, 1.24 m

@@ -58,6 +58,8 @@ TEST(TabletopDomain, PlansReachTheGoalAndPenalisingElectronicsAvoidsThem) {
   EXPECT_GT(neutral.features[2], 0.0);
   EXPECT_LT(study.features[2], neutral.features[2]);
   EXPECT_NE(d.Plan(*env, W(1, 1, 1, 0)).features, d.Plan(*env, W(-1, -1, -1, 0)).features);
+  // Reproducible, also in another environment object of the same θ.
+  EXPECT_EQ(d.Plan(*d.MakeEnvironment(d.default_theta()), W(0, 0, 0, -1)).states, neutral.states);
 }
 
 TEST(TabletopDomain, RolloutsAreReproducibleSmoothAndEndAtTheGoal) {

@@ -176,7 +176,7 @@ std::vector<TabletopPrimitive> TabletopObjectParts(TabletopObject object) {
 std::string TabletopObjectDrawShape(TabletopObject object) {
   switch (object) {
     case TabletopObject::kFruit:
-    case TabletopObject::kPiggyBank: return "ellipsoid";
+    case TabletopObject::kPiggyBank:
     case TabletopObject::kHeadphones:
     case TabletopObject::kGlasses: return "ellipsoid";
     default: return "box";
