@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "common/check.h"
 
 namespace cred {
@@ -68,6 +70,25 @@ TEST(ChompPlanner, PenalisingElectronicsPassesOverFewerElectronicsThanTheNeutral
   EXPECT_LT(averse, 0.5 * neutral) << "neutral " << neutral << ", averse " << averse;
   EXPECT_GT(strictly_fewer, 0);
   EXPECT_EQ(more, 0);
+}
+
+// The hover fractions count the waypoints whose cup is over each object's
+// footprint (computed from the primitives), one waypoint at a time.
+TEST(ChompPlanner, HoverFractionsCountWaypointsOverEachFootprint) {
+  const ChompPlanner planner(ChompPlanner::Options{});
+  int over = 0;
+  for (uint64_t seed : {51u, 52u, 53u}) {
+    const TabletopScene scene(RandomLayout(seed));
+    const ChompPlanner::Summary s = planner.Plan(scene, GroupReward(0, 0, 0, -1));
+    const int n = static_cast<int>(s.trajectory.rows());
+    for (int o = 0; o < kTabletopObjects; ++o) {
+      int count = 0;
+      for (const Eigen::Vector3d& cup : s.measurement.cup) count += scene.objects()[o].FootprintContains(cup.head<2>());
+      EXPECT_EQ(count, std::lround(s.measurement.over[o] * n)) << TabletopObjectNames()[o];
+      over += count;
+    }
+  }
+  EXPECT_GT(over, 0);  // the neutral plans do pass over objects
 }
 
 TEST(ChompPlanner, OppositeWeightsGiveDifferentFeatures) {

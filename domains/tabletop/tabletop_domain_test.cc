@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <memory>
+#include <thread>
 
 #include "common/check.h"
 
@@ -92,6 +93,21 @@ TEST(TabletopDomain, RolloutsAreReproducibleSmoothAndEndAtTheGoal) {
     EXPECT_GE(e1.states[i] * 1e-6, lo[i % 3] - 1e-6);
     EXPECT_LE(e1.states[i] * 1e-6, hi[i % 3] + 1e-6);
   }
+}
+
+TEST(TabletopDomain, ConcurrentEnvironmentsAndPlansAgreeWithSerialOnes) {
+  const TabletopDomain& d = Domain();
+  std::vector<Eigen::VectorXd> thetas;
+  for (int k = 0; k < 4; ++k)
+    thetas.push_back((d.default_theta().array() + 0.4 * k - 0.6).cwiseMax(-3.0).cwiseMin(3.0).matrix());
+  std::vector<std::vector<int64_t>> serial, parallel(thetas.size());
+  for (const Eigen::VectorXd& theta : thetas)
+    serial.push_back(d.Plan(*d.MakeEnvironment(theta), d.user_study_weights()).states);
+  std::vector<std::thread> threads;
+  for (size_t k = 0; k < thetas.size(); ++k)
+    threads.emplace_back([&, k] { parallel[k] = d.Plan(*d.MakeEnvironment(thetas[k]), d.user_study_weights()).states; });
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(parallel, serial);
 }
 
 TEST(TabletopDomain, FeatureRangesCoverThePlans) {
