@@ -8,19 +8,24 @@
 // the N − 2 interior waypoints is
 //   F(ξ) = α f_prior(ξ) + λ f_obs(ξ) − β R̃(ξ)
 //   f_prior = ½ Σ_j ‖q_{j+1} − q_j‖²  (first differences, A = KᵀK tridiagonal)
-//   f_obs also keeps the cup over the table: its edges are four more
-//             obstacles (half-planes) of the cup.
 //   f_obs   = Σ_j Σ_s Σ_o c(d_o(x_s(q_j)) − r_s), CHOMP's hinge-quadratic cost
 //             c(d) = −d + ε/2 (d < 0), (ε − d)²/2ε (0 ≤ d < ε), 0 beyond, over
 //             the cup's and quill's collision spheres s (radius r_s, centre
 //             x_s on the cup's vertical axis) and the obstacle primitives o
-//             (the objects' parts and the table top, signed distances d_o)
+//             (the objects' parts and the table top, signed distances d_o);
+//             plus the same cost of the cup's distance to each table edge,
+//             which keeps the cup over the table
+//             (it is the cup's time-weighted sum, without CHOMP's arc-length
+//             weighting: waypoints are evenly spaced in time)
 //   R̃      = Σ_o w_o · (1/N) Σ_j k_o(cup_j) + w_len · L(cup)/L_ref, with
 //             k_o = σ((h_x − |Δx|)/κ) σ((h_y − |Δy|)/κ) a soft indicator of
 //             the cup being over object o's footprint rectangle (half sizes h)
 // and each iteration is the covariant step ξ ← ξ − (1/η) A⁻¹ ∇F, followed by
 // CHOMP's smooth joint-limit correction (a violation v is removed by a
-// multiple of A⁻¹v) and a final clip into the limits.
+// multiple of A⁻¹v) and a final clip into the limits; a step that raises F
+// is rejected and retried with a larger η. Kinematics (cup position and its
+// Jacobian) come from MuJoCo (TabletopScene::ArmCupPosition), signed
+// distances from the scene's primitives (gradients by central differences).
 //
 // Gradient descent on F is local, so Plan optimises from several initial
 // trajectories (straight in x from start to goal, the cup lifted to a cruise

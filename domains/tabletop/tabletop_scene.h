@@ -117,7 +117,10 @@ class TabletopScene {
   static std::string MakeMjcf(const TabletopLayout& layout);
   // Loads an MJCF document from memory. Throws InvalidArgument with MuJoCo's
   // message when it does not parse or compile. The caller owns the model
-  // (mj_deleteModel).
+  // (mj_deleteModel). The first call installs process-wide MuJoCo handlers:
+  // engine errors (mju_error) throw InvalidArgument instead of exiting, and
+  // warnings go to stderr rather than MUJOCO_LOG.TXT. Loads are serialised
+  // (MuJoCo's compiler swaps the global handlers while it runs).
   static mjModel_* LoadModelFromString(const std::string& mjcf);
 
   const TabletopLayout& layout() const { return layout_; }
