@@ -94,16 +94,24 @@ const TabletopScene& TabletopDomain::SceneOf(const Environment& env) const { ret
 ChompReward TabletopDomain::RewardFor(const Eigen::VectorXd& w) const {
   CRED_CHECK_ARG(w.size() == feature_dim(), "w has " << w.size() << " entries, the tabletop features " << feature_dim());
   CRED_CHECK_ARG(w.allFinite(), "w has a non-finite entry");
+  // CHOMP's reward is in the measurement's units (hover fractions, length
+  // over the reference); wᵀΦ in the feature units (waypoint counts, cells) is
+  // N times it when each weight is converted, so dividing by N keeps the
+  // reward's size relative to CHOMP's smoothness and obstacle terms as tuned
+  // while the optimum stays that of wᵀΦ.
+  const double n = options_.planner.waypoints;
+  const double cells = TabletopMeasurement::ReferenceLength() / D::kCell;
   ChompReward reward;
   for (int o = 0; o < kTabletopObjects; ++o) reward.object_weights[o] = w[per_object_ ? o : TabletopGroupOf(o)];
-  reward.length_weight = w[feature_dim() - 1];
+  reward.length_weight = w[feature_dim() - 1] * cells / n;
   return reward;
 }
 
 Eigen::VectorXd TabletopDomain::Features(const TabletopMeasurement& m) const {
   Eigen::VectorXd phi = Eigen::VectorXd::Zero(feature_dim());
-  for (int o = 0; o < kTabletopObjects; ++o) phi[per_object_ ? o : TabletopGroupOf(o)] += m.over[o];
-  phi[feature_dim() - 1] = m.length_ratio;
+  const double n = options_.planner.waypoints;
+  for (int o = 0; o < kTabletopObjects; ++o) phi[per_object_ ? o : TabletopGroupOf(o)] += n * m.over[o];
+  phi[feature_dim() - 1] = m.length_ratio * TabletopMeasurement::ReferenceLength() / D::kCell;
   return phi;
 }
 

@@ -11,12 +11,16 @@
 //
 // Features Φ (feature_set "groups", the default, as the paper's user study):
 //   [fruit, accessories, electronics, length]
-// the first three the fraction of the trajectory's N waypoints at which a ray
-// cast straight down from the cup's bottom (MuJoCo mj_ray, the arm excluded)
-// hits an object of the group — fruit; accessories = glasses, headphones,
-// piggy bank; electronics = laptop, phone, camera — and length the cup's 3-D
-// path length over the straight start→goal distance (1.24 m), so ≥ 1.
-// feature_set "objects": one hover fraction per object in TabletopObject order
+// the first three the number of the trajectory's N waypoints (32 by default)
+// at which a ray cast straight down from the cup's bottom (MuJoCo mj_ray, the
+// arm excluded) hits an object of the group — fruit; accessories = glasses,
+// headphones, piggy bank; electronics = laptop, phone, camera — and length the
+// cup's 3-D path length in grid cells (0.24 m), so ≥ 5.17 (the straight
+// start→goal distance, 1.24 m). These units make the features of two plausible
+// trajectories differ by O(1): as fractions and length ratios they differ by
+// ~0.1–0.5, the Boltzmann likelihood at β = 1 then treats a noiseless answer
+// as nearly a coin flip, and a query carries ~0.02 bits (measured).
+// feature_set "objects": one hover count per object in TabletopObject order
 // [fruit, laptop, phone, glasses, headphones, camera, piggy_bank, length].
 // user_study_weights() = normalise([−0.1, −0.1, −2, −1]) for "groups", empty
 // for "objects".

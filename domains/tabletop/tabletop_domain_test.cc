@@ -51,7 +51,7 @@ TEST(TabletopDomain, PlansReachTheGoalAndPenalisingElectronicsAvoidsThem) {
   for (const Trajectory* t : {&neutral, &study}) {
     EXPECT_TRUE(t->reached_goal) << t->note;
     ASSERT_EQ(t->features.size(), 4);
-    EXPECT_GE(t->features[3], 1.0);
+    EXPECT_GE(t->features[3], 1.24 / 0.24 - 1e-9);  // at least the straight line, in cells
     EXPECT_EQ(t->path.size() * 3, t->states.size());
     EXPECT_LT((t->path.back() - TabletopScene::GoalCup().head<2>()).norm(), 1e-9);
   }
@@ -116,8 +116,8 @@ TEST(TabletopDomain, FeatureRangesCoverThePlans) {
   ASSERT_EQ(r.lower.size(), 4);
   EXPECT_TRUE((r.upper.array() > r.lower.array()).all());
   EXPECT_GE(r.lower.head(3).minCoeff(), 0.0);
-  EXPECT_LE(r.upper.head(3).maxCoeff(), 1.0);
-  EXPECT_GE(r.lower[3], 1.0);
+  EXPECT_LE(r.upper.head(3).maxCoeff(), d.options().planner.waypoints);  // counts of waypoints
+  EXPECT_GE(r.lower[3], 1.24 / 0.24 - 1e-9);
   const Trajectory t = d.Plan(*d.MakeEnvironment(d.default_theta()), d.user_study_weights());
   EXPECT_TRUE((t.features.array() >= r.lower.array()).all() && (t.features.array() <= r.upper.array()).all());
 }
