@@ -25,3 +25,7 @@ target_link_libraries(cred-train-vae PRIVATE cred_tabletop CLI11::CLI11)
 # cred-replay: republishes a recorded session's LCM messages (services/session_replay.h).
 add_executable(cred-replay cred_replay.cc)
 target_link_libraries(cred-replay PRIVATE cred_services)
+
+# cred-draw-tabletop: SVG and MuJoCo picture of a tabletop environment with two trajectories.
+add_executable(cred-draw-tabletop cred_draw_tabletop.cc)
+target_link_libraries(cred-draw-tabletop PRIVATE cred_tabletop CLI11::CLI11)
