@@ -171,6 +171,35 @@ void Sql(const std::string& db, const std::string& statement) {
   sqlite3_close(handle);
 }
 
+// The other two domains through the experiment tool: every session completes
+// with its rounds stored and a CSV row per round.
+TEST(ExperimentTest, LunarLanderAndTabletopRunThroughTheExperimentTool) {
+  for (const std::string domain : {"lunar-lander", "tabletop"}) {
+    const fs::path dir = TempDir("domain-" + domain);
+    const std::string db = (dir / "results.db").string();
+    std::string err;
+    ASSERT_EQ(RunTool("cred-experiment",
+                      "--domain " + domain + " --users 1 --methods CRED,RR,MBP-ED --rounds 2 "
+                      "--evaluations 3 --jobs 2 --no-progress --db '" + db + "'",
+                      dir, &err),
+              0)
+        << err;
+    const SessionStore store = SessionStore::Open(db);
+    const auto sessions = store.ListSessions();
+    ASSERT_EQ(sessions.size(), 3u) << domain;
+    for (const SessionRecord& s : sessions) {
+      EXPECT_EQ(s.domain, domain);
+      EXPECT_EQ(s.status, SessionStatus::kCompleted) << s.id;
+      EXPECT_EQ(store.LoadRounds(s.id).size(), 2u) << s.id;
+    }
+    std::ifstream csv(dir / "results.csv");
+    std::string line;
+    int rows = -1;  // the header
+    while (std::getline(csv, line)) ++rows;
+    EXPECT_EQ(rows, 3 * 2) << domain;
+  }
+}
+
 TEST(ExperimentTest, ShortExperimentMakesCsvFiguresAndTableAndResumes) {
   const fs::path dir = TempDir("short");
   const std::string db = (dir / "results.db").string();

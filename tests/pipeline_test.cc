@@ -25,8 +25,9 @@ namespace cred {
 namespace {
 
 struct Pipeline {
-  explicit Pipeline(const std::string& db, int workers = 2)
-      : transport("memq://"), domain(MakeDomain({{"name", "navigation"}})) {
+  explicit Pipeline(const std::string& db, int workers = 2,
+                    nlohmann::json domain_json = {{"name", "navigation"}})
+      : transport("memq://"), domain_config(std::move(domain_json)), domain(MakeDomain(domain_config)) {
     Recorder::Options recorder_options;
     recorder_options.db_path = db;
     recorder = std::make_unique<Recorder>(transport, recorder_options);
@@ -45,16 +46,18 @@ struct Pipeline {
   ~Pipeline() { transport.Stop(); }
 
   SessionConfig Config(const std::string& session_id, int rounds, const std::string& method,
-                       uint64_t seed = 1) {
+                       uint64_t seed = 1, int evaluations = 0) {
     SessionFlags flags;
     flags.seed = seed;
     flags.rounds = rounds;
     flags.method = method;
     flags.session_id = session_id;
-    return SessionConfigFromFlags(flags, {{"name", "navigation"}}, *domain);
+    flags.evaluations = evaluations;
+    return SessionConfigFromFlags(flags, domain_config, *domain);
   }
 
   LcmTransport transport;
+  nlohmann::json domain_config;
   std::unique_ptr<Domain> domain;
   std::unique_ptr<Recorder> recorder;
   std::unique_ptr<BeliefSamplerService> sampler;
@@ -110,6 +113,39 @@ TEST(PipelineTest, TenRoundCredSessionIsRecordedAndLearns) {
   EXPECT_GT(*rounds.back().accuracy, 0.7);
   EXPECT_FALSE(store.LoadMessages("pipeline-ten").empty());
   EXPECT_EQ(store.CheckIntegrity(), "ok");
+}
+
+// The tabletop domain (MuJoCo scene, layout VAE, CHOMP) through the whole
+// pipeline: the designer's environment design over z, planner workers, the
+// simulated user-study user and the recorder.
+TEST(PipelineTest, TabletopSessionRunsThroughThePipeline) {
+  const testing::TempDir dir("cred_pipeline_test");
+  const std::string db = dir.File("tabletop.db");
+  std::vector<Designer::RoundReport> reports;
+  {
+    Pipeline p(db, 2, {{"name", "tabletop"}});
+    Designer::Options options;
+    options.config = p.Config("pipeline-tabletop", 3, "CRED", 1, /*evaluations=*/6);
+    Designer designer(p.transport, *p.domain, *p.backend, options);
+    designer.Start();
+    const Designer::Summary summary = designer.Wait(600000);
+    ASSERT_TRUE(summary.completed) << summary.error;
+    reports = summary.rounds;
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  }
+  ASSERT_EQ(reports.size(), 3u);
+  const SessionStore store = SessionStore::Open(db);
+  const auto rounds = store.LoadRounds("pipeline-tabletop");
+  ASSERT_EQ(rounds.size(), 3u);
+  for (const RoundRecord& r : rounds) {
+    EXPECT_EQ(r.theta.size(), 20);
+    EXPECT_EQ(r.a.features.size(), 4);
+    EXPECT_TRUE(r.a.reached_goal && r.b.reached_goal);
+    EXPECT_NE(r.a.features, r.b.features);
+    EXPECT_GT(r.info_gain, 0.0);
+    ASSERT_TRUE(r.accuracy.has_value());
+  }
+  EXPECT_EQ(store.LoadSession("pipeline-tabletop")->domain, "tabletop");
 }
 
 // A recorded session replayed onto a fresh bus is recorded again, round for
