@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "common/check.h"
+#include "tools/vector_text.h"
 #include "domains/navigation/navigation_domain.h"
 #include "domains/navigation/synthetic_city.h"
 
@@ -36,15 +37,8 @@ NodeSpec ParseNode(const std::string& text, const char* flag) {
   return NodeSpec::Id(id);
 }
 
-Eigen::VectorXd ToVector(const std::vector<double>& v) {
-  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
-}
-
-std::string Format(const Eigen::VectorXd& v) {
-  std::ostringstream out;
-  for (Eigen::Index i = 0; i < v.size(); ++i) out << (i ? "," : "") << v[i];
-  return out.str();
-}
+using cred::tools::Format;
+using cred::tools::ToVector;
 
 }  // namespace
 

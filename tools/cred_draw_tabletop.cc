@@ -13,20 +13,14 @@
 #include <vector>
 
 #include "common/check.h"
+#include "tools/vector_text.h"
 #include "domains/tabletop/tabletop_domain.h"
 #include "domains/tabletop/tabletop_picture.h"
 
 namespace {
 
-Eigen::VectorXd ToVector(const std::vector<double>& v) {
-  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
-}
-
-std::string Format(const Eigen::VectorXd& v) {
-  std::ostringstream out;
-  for (Eigen::Index i = 0; i < v.size(); ++i) out << (i ? "," : "") << v[i];
-  return out.str();
-}
+using cred::tools::Format;
+using cred::tools::ToVector;
 
 }  // namespace
 

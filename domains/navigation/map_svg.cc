@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "common/check.h"
+#include "domains/svg_text.h"
 
 namespace cred {
 
@@ -22,25 +23,9 @@ struct Style {
 constexpr Style kStyles[2] = {{"trajectory-A", "A", "#1f5fd6", 7.0, ""},
                               {"trajectory-B", "B", "#d61f9b", 3.5, "10 6"}};
 
-std::string Escape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
+using svg::Escape;
 
-std::string Num(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof(buffer), "%.1f", v);
-  return buffer;
-}
+using svg::Num;
 
 // Maps metres (y north) to pixels (y down).
 class Frame {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "common/check.h"
+#include "domains/svg_text.h"
 
 namespace cred {
 
@@ -35,25 +36,9 @@ const std::map<std::string, std::string>& KnownGroupColours() {
 constexpr std::array<const char*, 5> kFallbackColours = {"#00897b", "#8d6e63", "#5e35b1", "#c0ca33",
                                                          "#6d4c41"};
 
-std::string Escape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
+using svg::Escape;
 
-std::string Num(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof(buffer), "%.1f", v);
-  return buffer;
-}
+using svg::Num;
 
 std::string Label(std::string name) {
   std::replace(name.begin(), name.end(), '_', ' ');
