@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <memory>
+#include <thread>
 #include <vector>
 
 #include "common/session_store.h"
@@ -56,6 +58,26 @@ struct Pipeline {
     return SessionConfigFromFlags(flags, domain_config, *domain);
   }
 
+  // Runs one session on the designer and waits until the recorder has
+  // committed every round and the session's end.
+  Designer::Summary RunSession(const SessionConfig& config) {
+    Designer::Options options;
+    options.config = config;
+    Designer designer(transport, *domain, *backend, options);
+    designer.Start();
+    const Designer::Summary summary = designer.Wait(600000);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (std::chrono::steady_clock::now() < deadline) {
+      const Recorder::Stats stats = recorder->stats();
+      if (stats.sessions_finished >= 1 &&
+          stats.rounds_committed >= static_cast<int64_t>(summary.rounds.size()))
+        break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    recorder->Flush();
+    return summary;
+  }
+
   LcmTransport transport;
   nlohmann::json domain_config;
   std::unique_ptr<Domain> domain;
@@ -72,15 +94,9 @@ TEST(PipelineTest, TenRoundCredSessionIsRecordedAndLearns) {
   std::vector<Designer::RoundReport> reports;
   {
     Pipeline p(db);
-    Designer::Options options;
-    options.config = p.Config("pipeline-ten", 10, "CRED");
-    Designer designer(p.transport, *p.domain, *p.backend, options);
-    designer.Start();
-    const Designer::Summary summary = designer.Wait(600000);
+    const Designer::Summary summary = p.RunSession(p.Config("pipeline-ten", 10, "CRED"));
     ASSERT_TRUE(summary.completed) << summary.error;
     reports = summary.rounds;
-    // Let the recorder commit the last round before the services stop.
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
   }
   ASSERT_EQ(reports.size(), 10u);
   const SessionStore store = SessionStore::Open(db);
@@ -124,14 +140,10 @@ TEST(PipelineTest, TabletopSessionRunsThroughThePipeline) {
   std::vector<Designer::RoundReport> reports;
   {
     Pipeline p(db, 2, {{"name", "tabletop"}});
-    Designer::Options options;
-    options.config = p.Config("pipeline-tabletop", 3, "CRED", 1, /*evaluations=*/6);
-    Designer designer(p.transport, *p.domain, *p.backend, options);
-    designer.Start();
-    const Designer::Summary summary = designer.Wait(600000);
+    const Designer::Summary summary =
+        p.RunSession(p.Config("pipeline-tabletop", 3, "CRED", 1, /*evaluations=*/6));
     ASSERT_TRUE(summary.completed) << summary.error;
     reports = summary.rounds;
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
   }
   ASSERT_EQ(reports.size(), 3u);
   const SessionStore store = SessionStore::Open(db);
@@ -155,13 +167,8 @@ TEST(PipelineTest, AReplayedSessionIsRecordedAgainIdentically) {
   const std::string original = dir.File("original.db");
   {
     Pipeline p(original);
-    Designer::Options options;
-    options.config = p.Config("pipeline-replay", 3, "CRED");
-    Designer designer(p.transport, *p.domain, *p.backend, options);
-    designer.Start();
-    const Designer::Summary summary = designer.Wait(600000);
+    const Designer::Summary summary = p.RunSession(p.Config("pipeline-replay", 3, "CRED"));
     ASSERT_TRUE(summary.completed) << summary.error;
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
   }
   const std::string copy = dir.File("replayed.db");
   SessionReplay::Summary replayed;
