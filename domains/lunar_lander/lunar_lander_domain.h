@@ -13,6 +13,8 @@
 // points; states are the step indices of those points.
 // The paper's user study has no Lunar Lander: user_study_weights() is empty.
 
+#include <array>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -59,7 +61,10 @@ class LunarLanderDomain : public Domain {
   // reached_goal: the lander came to rest on the pad on both legs.
   Trajectory Plan(const Environment& env, const Eigen::VectorXd& w) const override;
   std::vector<Trajectory> RandomRollouts(const Environment& env, int count, uint64_t seed) const override;
-  // The plan's controller for w, with a random discrete action at probability epsilon.
+  // The plan's controller for w, with a random discrete action at probability
+  // epsilon. The plan of each (θ, w) is computed once and kept (MBP asks for
+  // hundreds of rollouts of one w per round; the plan is deterministic, so
+  // the rollouts are the same as with a fresh plan each time).
   Trajectory EpsilonGreedyRollout(const Environment& env, const Eigen::VectorXd& w, double epsilon,
                                   uint64_t seed) const override;
   FeatureRanges feature_ranges() const override;
@@ -75,6 +80,9 @@ class LunarLanderDomain : public Domain {
  private:
   const LunarLanderEnvironment& Cast(const Environment& env) const;
   Trajectory ToTrajectory(const LanderRollout& rollout) const;
+  // The planner's controller parameters for (sim, w), from the cache or planned.
+  LandingController::Params PlannedController(const LunarLanderSimulator::Options& sim,
+                                              const Eigen::VectorXd& w) const;
 
   Options options_;
   LanderTerrain terrain_;
@@ -83,6 +91,10 @@ class LunarLanderDomain : public Domain {
   std::vector<std::string> feature_names_ = {"vertical_speed", "horizontal_position"};
   mutable std::once_flag ranges_once_;
   mutable FeatureRanges ranges_;
+  // (wind power, w) → controller; cleared when it reaches kPlanCacheSize.
+  static constexpr size_t kPlanCacheSize = 1024;
+  mutable std::mutex plan_cache_mutex_;
+  mutable std::map<std::array<double, 3>, LandingController::Params> plan_cache_;
 };
 
 }  // namespace cred

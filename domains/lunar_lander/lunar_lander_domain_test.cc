@@ -61,6 +61,19 @@ TEST(LunarLanderDomain, RolloutsAreReproducibleAndVaried) {
   EXPECT_EQ(greedy.features, d.Plan(*env, Eigen::Vector2d(0, 1)).features);
   const Trajectory noisy = d.EpsilonGreedyRollout(*env, Eigen::Vector2d(0, 1), 0.3, 5);
   EXPECT_NE(noisy.features, greedy.features);
+  // The kept plan gives the rollouts a fresh plan gives (a new domain has no
+  // plans kept), for this and for other seeds and winds.
+  const LunarLanderDomain fresh{LunarLanderDomain::Options{}};
+  for (double wind : {10.0, 3.0}) {
+    const auto e = d.MakeEnvironment(Eigen::VectorXd::Constant(1, wind));
+    const Trajectory first = d.EpsilonGreedyRollout(*e, Eigen::Vector2d(0.6, -0.8), 0.3, 11);
+    const Trajectory again = d.EpsilonGreedyRollout(*e, Eigen::Vector2d(0.6, -0.8), 0.3, 11);
+    const Trajectory other = fresh.EpsilonGreedyRollout(*fresh.MakeEnvironment(e->theta()),
+                                                        Eigen::Vector2d(0.6, -0.8), 0.3, 11);
+    EXPECT_EQ(first.features, again.features);
+    EXPECT_EQ(first.features, other.features);
+    EXPECT_EQ(first.path, other.path);
+  }
 }
 
 TEST(LunarLanderDomain, DrawsTerrainPadWindAndBothTrajectories) {
