@@ -113,19 +113,7 @@ Trajectory LunarLanderDomain::EpsilonGreedyRollout(const Environment& env, const
 LandingController::Params LunarLanderDomain::PlannedController(const LunarLanderSimulator::Options& sim,
                                                                const Eigen::VectorXd& w) const {
   // Everything else the plan depends on is fixed by the domain's options.
-  const std::array<double, 3> key = {sim.wind_power, w[0], w[1]};
-  {
-    const std::lock_guard<std::mutex> lock(plan_cache_mutex_);
-    const auto it = plan_cache_.find(key);
-    if (it != plan_cache_.end()) return it->second;
-  }
-  // Planned outside the lock: concurrent callers may plan the same key
-  // twice, with the same result.
-  const LandingController::Params params = planner_.Plan(sim, w).params;
-  const std::lock_guard<std::mutex> lock(plan_cache_mutex_);
-  if (plan_cache_.size() >= kPlanCacheSize) plan_cache_.clear();
-  plan_cache_.emplace(key, params);
-  return params;
+  return plans_.GetOrCompute({sim.wind_power, w[0], w[1]}, [&] { return planner_.Plan(sim, w).params; });
 }
 
 FeatureRanges LunarLanderDomain::feature_ranges() const {

@@ -13,13 +13,12 @@
 // points; states are the step indices of those points.
 // The paper's user study has no Lunar Lander: user_study_weights() is empty.
 
-#include <array>
-#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
 
+#include "common/memo_cache.h"
 #include "domains/domain.h"
 #include "domains/lunar_lander/landing_planner.h"
 #include "domains/lunar_lander/lander_simulator.h"
@@ -91,10 +90,8 @@ class LunarLanderDomain : public Domain {
   std::vector<std::string> feature_names_ = {"vertical_speed", "horizontal_position"};
   mutable std::once_flag ranges_once_;
   mutable FeatureRanges ranges_;
-  // (wind power, w) → controller; cleared when it reaches kPlanCacheSize.
-  static constexpr size_t kPlanCacheSize = 1024;
-  mutable std::mutex plan_cache_mutex_;
-  mutable std::map<std::array<double, 3>, LandingController::Params> plan_cache_;
+  // (wind power, w) → the planned controller.
+  MemoCache<LandingController::Params> plans_;
 };
 
 }  // namespace cred

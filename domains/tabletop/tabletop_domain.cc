@@ -175,7 +175,11 @@ Trajectory TabletopDomain::EpsilonGreedyRollout(const Environment& env, const Ei
                  "epsilon = " << epsilon << " is outside [0, 1]");
   const ChompReward reward = RewardFor(w);
   const TabletopScene& scene = SceneOf(env);
-  const ChompPlanner::Summary plan = planner_.Plan(scene, reward);
+  std::vector<double> key(env.theta().data(), env.theta().data() + env.theta().size());
+  key.insert(key.end(), w.data(), w.data() + w.size());
+  const std::shared_ptr<const ChompPlanner::Summary> kept = plans_.GetOrCompute(
+      key, [&] { return std::make_shared<const ChompPlanner::Summary>(planner_.Plan(scene, reward)); });
+  const ChompPlanner::Summary& plan = *kept;
   if (epsilon == 0.0) return ToTrajectory(plan.trajectory, plan.measurement, plan.collision);
   const Eigen::MatrixXd joints = plan.trajectory + planner_.SmoothNoise(seed, epsilon * options_.epsilon_noise);
   return Finish(scene, joints, "plan with noise");

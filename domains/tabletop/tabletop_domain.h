@@ -43,6 +43,7 @@
 #include <string>
 #include <vector>
 
+#include "common/memo_cache.h"
 #include "domains/domain.h"
 #include "domains/tabletop/chomp_planner.h"
 #include "domains/tabletop/layout.h"
@@ -136,6 +137,9 @@ class TabletopDomain : public Domain {
   Eigen::VectorXd default_theta_;
   mutable std::once_flag ranges_once_;
   mutable FeatureRanges ranges_;
+  // (θ, w) → the CHOMP plan ε-greedy rollouts add their noise to (planned
+  // once; MBP asks for hundreds of rollouts of one w per round).
+  MemoCache<std::shared_ptr<const ChompPlanner::Summary>> plans_;
 };
 
 }  // namespace cred

@@ -87,6 +87,10 @@ TEST(TabletopDomain, RolloutsAreReproducibleSmoothAndEndAtTheGoal) {
   EXPECT_EQ(e1.states, d.EpsilonGreedyRollout(*env, w, 0.5, 3).states);
   EXPECT_NE(e1.states, plan.states);
   EXPECT_NE(e1.states, d.EpsilonGreedyRollout(*env, w, 0.5, 4).states);
+  // The kept plan gives the rollouts a fresh plan gives (a new domain keeps
+  // no plans).
+  const TabletopDomain fresh{TabletopDomain::Options{}};
+  EXPECT_EQ(fresh.EpsilonGreedyRollout(*fresh.MakeEnvironment(env->theta()), w, 0.5, 3).states, e1.states);
   // Joint limits hold for the noisy rollouts (states are µ-units of q).
   const Eigen::Vector3d lo = TabletopScene::JointLower(), hi = TabletopScene::JointUpper();
   for (size_t i = 0; i < e1.states.size(); ++i) {
