@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "common/check.h"
-#include "domains/svg_text.h"
+#include "domains/svg_util.h"
 
 namespace cred {
 
@@ -58,36 +58,7 @@ std::string Points(const Frame& frame, const std::vector<Eigen::Vector2d>& point
   return out;
 }
 
-// Arrowheads spaced along the polyline (in pixels) and one at its end.
-std::string Arrowheads(const std::vector<Eigen::Vector2d>& px, const char* colour, double size) {
-  double total = 0.0;
-  for (size_t i = 1; i < px.size(); ++i) total += (px[i] - px[i - 1]).norm();
-  if (total <= 0.0) return "";
-  const double spacing = std::max(total / 5.0, 8.0 * size);
-  std::ostringstream out;
-  auto head = [&](const Eigen::Vector2d& tip, const Eigen::Vector2d& dir) {
-    const Eigen::Vector2d normal(-dir.y(), dir.x());
-    const Eigen::Vector2d back = tip - dir * (1.6 * size);
-    const Eigen::Vector2d a = back + normal * size, b = back - normal * size;
-    out << "<polygon fill=\"" << colour << "\" points=\"" << Num(tip.x()) << "," << Num(tip.y()) << " "
-        << Num(a.x()) << "," << Num(a.y()) << " " << Num(b.x()) << "," << Num(b.y()) << "\"/>\n";
-  };
-  double next = spacing / 2.0, walked = 0.0;
-  Eigen::Vector2d last_dir(1.0, 0.0);
-  for (size_t i = 1; i < px.size(); ++i) {
-    const Eigen::Vector2d d = px[i] - px[i - 1];
-    const double len = d.norm();
-    if (len <= 0.0) continue;
-    last_dir = d / len;
-    while (next <= walked + len && next < total - spacing / 3.0) {
-      head(px[i - 1] + last_dir * (next - walked), last_dir);
-      next += spacing;
-    }
-    walked += len;
-  }
-  head(px.back(), last_dir);
-  return out.str();
-}
+using svg::Arrowheads;
 
 bool Finite(const Eigen::Vector2d& p) { return std::isfinite(p.x()) && std::isfinite(p.y()); }
 

@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "common/check.h"
-#include "domains/svg_text.h"
+#include "domains/svg_util.h"
 
 namespace cred {
 
@@ -100,42 +100,8 @@ int QuarterTurnsRobotDown(const TabletopDrawing& d) {
   return best;
 }
 
-std::string Points(const std::vector<Eigen::Vector2d>& px) {
-  std::string out;
-  for (const Eigen::Vector2d& q : px) {
-    if (!out.empty()) out += ' ';
-    out += Num(q.x()) + "," + Num(q.y());
-  }
-  return out;
-}
-
-// Arrowheads every fifth of the path (at least 8 sizes apart) and at its end.
-std::string Arrowheads(const std::vector<Eigen::Vector2d>& px, const char* colour, double size) {
-  double total = 0.0;
-  for (size_t i = 1; i < px.size(); ++i) total += (px[i] - px[i - 1]).norm();
-  if (total <= 0.0) return "";
-  const double spacing = std::max(total / 5.0, 8.0 * size);
-  std::ostringstream out;
-  auto head = [&](const Eigen::Vector2d& tip, const Eigen::Vector2d& dir) {
-    const Eigen::Vector2d normal(-dir.y(), dir.x());
-    const Eigen::Vector2d back = tip - dir * (1.6 * size);
-    const Eigen::Vector2d a = back + normal * size, b = back - normal * size;
-    out << "<polygon fill=\"" << colour << "\" points=\"" << Points({tip, a, b}) << "\"/>\n";
-  };
-  double next = spacing / 2.0, walked = 0.0;
-  Eigen::Vector2d dir(1.0, 0.0);
-  for (size_t i = 1; i < px.size(); ++i) {
-    const Eigen::Vector2d d = px[i] - px[i - 1];
-    const double len = d.norm();
-    if (len <= 0.0) continue;
-    dir = d / len;
-    for (; next <= walked + len && next < total - spacing / 3.0; next += spacing)
-      head(px[i - 1] + dir * (next - walked), dir);
-    walked += len;
-  }
-  head(px.back(), dir);
-  return out.str();
-}
+using svg::Arrowheads;
+using svg::Points;
 
 // Ends of the paths, one marker per distinct place (paths usually share them).
 std::vector<Eigen::Vector2d> DistinctEnds(const TabletopDrawing& d, bool start) {
