@@ -204,6 +204,11 @@ std::string TabletopScene::Mjcf(const TabletopLayout* layout) {
     << "  <option timestep=\"0.002\"/>\n"
     // A small arena: mjData is made per planning call.
     << "  <size nconmax=\"50\" njmax=\"150\" nstack=\"20000\"/>\n"
+    // For the offscreen picture only: a sky and a brighter headlight (no
+    // geoms, so ray casts and contacts are unchanged).
+    << "  <visual><headlight ambient=\"0.35 0.35 0.35\" diffuse=\"0.6 0.6 0.6\"/></visual>\n"
+    << "  <asset><texture type=\"skybox\" builtin=\"gradient\" rgb1=\"0.75 0.85 0.95\" "
+       "rgb2=\"0.98 0.98 1\" width=\"32\" height=\"32\"/></asset>\n"
     // Arm geoms collide with everything else, nothing else collides.
     << "  <default>\n"
     << "    <geom contype=\"0\" conaffinity=\"1\" group=\"0\"/>\n"
