@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <future>
+#include <thread>
 #include <type_traits>
 #include <utility>
 #include <variant>
@@ -131,6 +132,19 @@ void Recorder::Flush() {
   std::future<void> done = flush->done.get_future();
   Enqueue(std::move(flush));
   done.wait();
+}
+
+bool Recorder::WaitForCommits(int64_t sessions_finished, int64_t rounds, int timeout_ms) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  bool reached = false;
+  while (true) {
+    const Stats s = stats();
+    reached = s.sessions_finished >= sessions_finished && s.rounds_committed + s.rounds_duplicate >= rounds;
+    if (reached || std::chrono::steady_clock::now() >= deadline) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  Flush();
+  return reached;
 }
 
 Recorder::Stats Recorder::stats() const {

@@ -80,6 +80,14 @@ class Recorder {
   // recorder's destruction, which writes them outside rounds).
   void Flush();
 
+  // Waits until this recorder has heard at least `sessions_finished`
+  // SESSION_ENDs and stored `rounds` rounds (committed or identical
+  // re-deliveries), then Flush()es. For a process that publishes a session
+  // and then stops the bus: the last ROUND and SESSION_END may still be in
+  // LCM's queue when the designer returns. Returns false, after flushing what
+  // did arrive, when timeout_ms passes first.
+  bool WaitForCommits(int64_t sessions_finished, int64_t rounds, int timeout_ms);
+
   Stats stats() const;
 
   struct Event;         // one queued message or command; defined in recorder.cc

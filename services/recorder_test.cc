@@ -181,6 +181,23 @@ class RecorderTest : public ::testing::Test {
   Pipeline pipeline_{transport_, "s1"};
 };
 
+TEST_F(RecorderTest, WaitForCommitsReturnsOnceTheSessionIsStoredAndTimesOutOtherwise) {
+  Recorder recorder(transport_, RecorderOptions());
+  transport_.Start();
+  EXPECT_FALSE(recorder.WaitForCommits(1, 0, 50));  // nothing was published
+  pipeline_.Start();
+  for (int r = 0; r < 3; ++r) {
+    pipeline_.RoundTraffic(r);
+    pipeline_.Round(r);
+  }
+  pipeline_.End(3);
+  EXPECT_TRUE(recorder.WaitForCommits(1, 3, 30000));
+  EXPECT_EQ(SessionStore::Open(db_).LoadRounds("s1").size(), 3u);
+  EXPECT_EQ(SessionStore::Open(db_).LoadSession("s1")->status, SessionStatus::kCompleted);
+  EXPECT_FALSE(recorder.WaitForCommits(2, 3, 50));  // a second session never ends
+  transport_.Stop();
+}
+
 TEST_F(RecorderTest, RecordsACompleteSessionFromTheDispatchThread) {
   {
     Recorder recorder(transport_, RecorderOptions());

@@ -66,15 +66,7 @@ struct Pipeline {
     Designer designer(transport, *domain, *backend, options);
     designer.Start();
     const Designer::Summary summary = designer.Wait(600000);
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-    while (std::chrono::steady_clock::now() < deadline) {
-      const Recorder::Stats stats = recorder->stats();
-      if (stats.sessions_finished >= 1 &&
-          stats.rounds_committed >= static_cast<int64_t>(summary.rounds.size()))
-        break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    recorder->Flush();
+    EXPECT_TRUE(recorder->WaitForCommits(1, static_cast<int64_t>(summary.rounds.size()), 10000));
     return summary;
   }
 

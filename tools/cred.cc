@@ -7,7 +7,6 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -135,20 +134,9 @@ int Run(const RunFlags& flags) {
   std::fflush(stdout);
   designer.Start();
   const Designer::Summary summary = designer.Wait(24 * 3600 * 1000);
-  if (recorder) {
-    // The last ROUND and the SESSION_END may still be queued in LCM: let the
-    // recorder hear and commit them before the bus stops (bounded, so a
-    // recorder that failed cannot hang the exit).
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-    while (std::chrono::steady_clock::now() < deadline) {
-      const Recorder::Stats s = recorder->stats();
-      if (s.sessions_finished >= 1 &&
-          s.rounds_committed + s.rounds_duplicate >= static_cast<int64_t>(summary.rounds.size()))
-        break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    recorder->Flush();
-  }
+  // The last ROUND and the SESSION_END may still be queued in LCM (bounded,
+  // so a recorder that failed cannot hang the exit).
+  if (recorder) recorder->WaitForCommits(1, static_cast<int64_t>(summary.rounds.size()), 10000);
   transport.Stop();
 
   double total_ms = 0;
