@@ -29,12 +29,16 @@ nlohmann::json ParseNode(const std::string& text, const char* flag) {
   return {};
 }
 
+std::string DomainNamesText() {
+  std::string names;
+  for (const auto& n : DomainNames()) names += (names.empty() ? "" : ", ") + n;
+  return names;
+}
+
 }  // namespace
 
 void AddDomainFlags(CLI::App& app, DomainFlags* f) {
-  std::string names;
-  for (const auto& n : DomainNames()) names += (names.empty() ? "" : ", ") + n;
-  app.add_option("--domain", f->domain, "Domain: " + names)->capture_default_str();
+  app.add_option("--domain", f->domain, "Domain: " + DomainNamesText())->capture_default_str();
   app.add_option("--map", f->map, "navigation: OSM map (.osm, .osm.bz2, .osm.gz, .osm.pbf); "
                                   "default: West-Oakland.osm.bz2 from python-osmnx-doc");
   app.add_option("--start", f->start, "navigation: start, OSM node id or lat,lon");
@@ -51,11 +55,16 @@ void AddDomainFlags(CLI::App& app, DomainFlags* f) {
 
 nlohmann::json DomainConfigFromFlags(const DomainFlags& f) {
   if (!f.config_json.empty()) {
+    nlohmann::json config;
     try {
-      return nlohmann::json::parse(f.config_json);
+      config = nlohmann::json::parse(f.config_json);
     } catch (const nlohmann::json::exception& e) {
       CRED_CHECK_ARG(false, "--domain-config is not valid JSON: " << e.what());
     }
+    CRED_CHECK_ARG(config.is_object() && config.contains("name") && config["name"].is_string(),
+                   "--domain-config must be a JSON object with a string \"name\" (the domain: "
+                       << DomainNamesText() << "), got " << config.dump());
+    return config;
   }
   nlohmann::json config = {{"name", f.domain}};
   if (f.domain == "navigation") {
