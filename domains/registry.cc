@@ -22,7 +22,7 @@ NodeSpec ParseNodeSpec(const nlohmann::json& value, const char* key) {
 std::unique_ptr<Domain> MakeNavigation(const nlohmann::json& config) {
   static const std::vector<std::string> kKeys = {"name",         "map",   "start",  "goal",
                                                  "terrain_set",  "segments", "terrain_seed",
-                                                 "gamma",        "horizon"};
+                                                 "gamma",        "horizon",  "length_unit_m"};
   for (auto it = config.begin(); it != config.end(); ++it) {
     CRED_CHECK_ARG(std::find(kKeys.begin(), kKeys.end(), it.key()) != kKeys.end(),
                    "unknown navigation config key '" << it.key() << "'");
@@ -41,6 +41,9 @@ std::unique_ptr<Domain> MakeNavigation(const nlohmann::json& config) {
     }
     if (config.contains("gamma")) options.gamma = config.at("gamma").get<double>();
     if (config.contains("horizon")) options.horizon = config.at("horizon").get<int>();
+    if (config.contains("length_unit_m")) {
+      options.length_unit_m = config.at("length_unit_m").get<double>();
+    }
   } catch (const nlohmann::json::exception& e) {
     CRED_CHECK_ARG(false, "bad navigation config " << config.dump() << ": " << e.what());
   }
@@ -105,7 +108,7 @@ nlohmann::json DefaultDomainConfig(const std::string& name) {
     return {{"name", "navigation"},        {"map", d.map_path},
             {"terrain_set", d.terrain_set.name}, {"segments", d.num_segments},
             {"terrain_seed", d.base_terrain_seed}, {"gamma", d.gamma},
-            {"horizon", d.horizon}};
+            {"horizon", d.horizon},              {"length_unit_m", d.length_unit_m}};
   }
   if (name == "lunar-lander") {
     const LunarLanderDomain::Options d;

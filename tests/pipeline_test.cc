@@ -113,12 +113,11 @@ TEST(PipelineTest, TenRoundCredSessionIsRecordedAndLearns) {
     EXPECT_LE(r.info_gain, 1.0);
     EXPECT_GT(r.wall_ms, 0.0);
   }
-  // The belief learns: accuracy rises over the session. (Issue 4 asks for a
-  // final r > 0.8; on the default map CRED reaches 0.72-0.83 at round 10
-  // over session seeds 0-11, mean 0.79, 0.79 for this one, so the bound
-  // asserted is 0.7.)
+  // The belief learns: accuracy rises over the session, past issue 4's r = 0.8
+  // (0.914 for this seed; over session seeds 0-23, round 10 gives 0.79-0.99,
+  // mean 0.90, 22 of 24 above 0.8: docs/navigation-experiment.md).
   EXPECT_GT(*rounds.back().accuracy, *rounds.front().accuracy + 0.1);
-  EXPECT_GT(*rounds.back().accuracy, 0.7);
+  EXPECT_GT(*rounds.back().accuracy, 0.8);
   EXPECT_FALSE(store.LoadMessages("pipeline-ten").empty());
   EXPECT_EQ(store.CheckIntegrity(), "ok");
 }

@@ -58,6 +58,8 @@ void NavigationDomain::Initialise() {
   const int k_stretches = options_.num_segments;
   CRED_CHECK_ARG(k_stretches >= 1 && k_stretches <= 1000,
                  "num_segments = " << k_stretches << " is outside [1, 1000]");
+  CRED_CHECK_ARG(std::isfinite(options_.length_unit_m) && options_.length_unit_m > 0.0,
+                 "length_unit_m = " << options_.length_unit_m << " must be finite and > 0");
   CRED_CHECK_ARG(options_.horizon >= 0, "horizon = " << options_.horizon << " must be >= 0 (0: automatic)");
   CRED_CHECK_ARG(std::isfinite(options_.horizon_factor) && options_.horizon_factor >= 1.0 &&
                      options_.horizon_factor <= 100.0,
@@ -158,7 +160,7 @@ void NavigationDomain::Initialise() {
   edge_length_.resize(graph_.num_edges());
   edge_segment_.resize(graph_.num_edges());
   for (int e = 0; e < graph_.num_edges(); ++e) {
-    edge_length_[e] = edge_meters[e] / length_scale_m_;
+    edge_length_[e] = edge_meters[e] / options_.length_unit_m;
     edge_segment_[e] = graph_.edges[e].segment;
   }
 

@@ -2,14 +2,20 @@
 // The navigation domain (DESIGN.md §6): a delivery robot on OpenStreetMap
 // streets.
 //
-// Features Φ = [length, distance on each reported terrain], each divided by
-// L₀, the length of the default start→goal shortest path of the map (a
-// constant of the domain instance, not of θ), so the shortest route has length
-// 1 and the distances on all terrains, reported or not, sum to the length. The
-// default terrain set reports paved, grass, asphalt and concrete and leaves
-// brick unreported (its distance is the remainder), which gives the paper's
-// five features [length, paved, grass, asphalt, concrete] without the exact
-// collinearity of the length with the terrain distances.
+// Features Φ = [length, distance on each reported terrain], in units of
+// Options::length_unit_m (50 m by default), so that the distances on all
+// terrains, reported or not, sum to the length. The default terrain set
+// reports paved, grass, asphalt and concrete and leaves brick unreported (its
+// distance is the remainder), which gives the paper's five features [length,
+// paved, grass, asphalt, concrete] without the exact collinearity of the
+// length with the terrain distances.
+//
+// The unit sets how sharply the Boltzmann likelihood σ(β·wᵀΔΦ) separates
+// weights (scaling every feature by c is the same as β·c): with 50 m a walk
+// one street segment longer (60 m median on the default map) is about one
+// unit longer, so wᵀΔΦ is O(1) for unit w. docs/navigation-experiment.md has
+// the measurements behind the default (with the shortest route, 2281 m, as
+// the unit, β = 1 beliefs stayed near r = 0.8).
 //
 // θ ∈ [0,1]^K: the default shortest path is cut into K consecutive stretches
 // of about equal length (each at least one street segment); θ_k gives every
@@ -74,6 +80,7 @@ class NavigationDomain : public Domain {
     std::optional<NodeSpec> goal;
     TerrainSet terrain_set = DefaultTerrainSet();
     int num_segments = 6;         // K: stretches of the shortest path θ controls
+    double length_unit_m = 50.0;  // metres per unit of every feature (> 0)
     uint64_t base_terrain_seed = 1;
     double gamma = 1.0;           // discount in (0, 1]
     // H, the most steps a walk may take. 0: ceil(horizon_factor × hops of the
@@ -134,7 +141,9 @@ class NavigationDomain : public Domain {
   int start_node() const { return planner_->start(); }
   int goal_node() const { return planner_->goal(); }
   int horizon() const { return planner_->horizon(); }
-  double length_scale_m() const { return length_scale_m_; }  // L₀
+  // L₀, the length of the default start→goal shortest path, in metres.
+  double length_scale_m() const { return length_scale_m_; }
+  double length_unit_m() const { return options_.length_unit_m; }
   // The default start→goal shortest path (edge indices) and the segment
   // indices of each stretch θ controls.
   const std::vector<int>& default_shortest_path() const { return shortest_path_; }
@@ -162,7 +171,7 @@ class NavigationDomain : public Domain {
   ParameterSpace parameter_space_;
   std::vector<std::string> feature_names_;
   Eigen::VectorXd default_theta_;
-  std::vector<double> edge_length_;      // per edge, metres / L₀
+  std::vector<double> edge_length_;      // per edge, metres / length_unit_m
   std::vector<int> edge_segment_;
   std::vector<int> terrain_feature_;     // per terrain: its feature column, or -1 (unreported)
   LatLon projection_origin_;

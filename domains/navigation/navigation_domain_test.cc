@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <map>
 #include <set>
 #include <thread>
@@ -169,6 +170,12 @@ TEST(NavigationDomain, RejectsBadOptions) {
   options = {};
   options.terrain_set.types.clear();
   expect_bad(options);
+  for (double unit : {0.0, -50.0, std::numeric_limits<double>::quiet_NaN(),
+                      std::numeric_limits<double>::infinity()}) {
+    options = {};
+    options.length_unit_m = unit;
+    expect_bad(options);
+  }
   options = {};
   options.map_path = "/no/such/map.osm.pbf";
   try {
@@ -177,6 +184,29 @@ TEST(NavigationDomain, RejectsBadOptions) {
   } catch (const InvalidArgument& e) {
     EXPECT_THAT(e.what(), HasSubstr("/no/such/map.osm.pbf"));
   }
+}
+
+// The unit scales every feature and nothing else: the same walks, their
+// features divided by the unit (the shortest route as the unit gives it
+// length 1).
+TEST(NavigationDomain, LengthUnitScalesEveryFeatureAndNotThePlans) {
+  const NavigationDomain& d = DefaultDomain();
+  NavigationDomain::Options options = Defaults();
+  options.length_unit_m = d.length_scale_m();
+  const NavigationDomain relative(options);
+  Eigen::VectorXd theta = d.default_theta();
+  theta[2] = d.terrain_set().ThetaOf(TerrainIndex(d, "grass"));
+  const auto env = d.MakeEnvironment(theta);
+  const auto env_relative = relative.MakeEnvironment(theta);
+  EXPECT_NEAR(relative.RouteTrajectory(*env_relative, relative.default_shortest_path()).features[0], 1.0,
+              1e-12);
+  for (const Eigen::VectorXd& w : {d.user_study_weights(), Eigen::VectorXd(-Eigen::VectorXd::Ones(5))}) {
+    const Trajectory a = d.Plan(*env, w), b = relative.Plan(*env_relative, w);
+    EXPECT_EQ(a.states, b.states);
+    EXPECT_TRUE((a.features * d.length_unit_m()).isApprox(b.features * d.length_scale_m(), 1e-12));
+  }
+  const Eigen::VectorXd ratio = d.feature_ranges().upper.cwiseQuotient(relative.feature_ranges().upper);
+  EXPECT_TRUE(ratio.isApprox(Eigen::VectorXd::Constant(5, d.length_scale_m() / 50.0), 1e-9)) << ratio.transpose();
 }
 
 TEST(NavigationDomain, DefaultThetaKeepsEachStretchsDominantTerrain) {
@@ -205,8 +235,9 @@ TEST(NavigationDomain, ThetaSetsTheTerrainOfTheShortestPath) {
     const auto env = d.MakeEnvironment(UniformTheta(d, t));
     const Eigen::VectorXd phi = d.RouteTrajectory(*env, d.default_shortest_path()).features;
     Eigen::VectorXd expected = Eigen::VectorXd::Zero(d.feature_dim());
-    expected[0] = 1.0;  // the shortest path is the length unit
-    if (d.terrain_set().types[t].reported) expected[1 + t] = 1.0;  // else: length only
+    const double shortest = d.length_scale_m() / d.length_unit_m();  // 2281.1 m in 50 m units
+    expected[0] = shortest;
+    if (d.terrain_set().types[t].reported) expected[1 + t] = shortest;  // else: length only
     EXPECT_TRUE(phi.isApprox(expected, 1e-12)) << phi.transpose();
     // Off the path, the base terrain stays.
     const auto& terrain = static_cast<const NavigationEnvironment&>(*env).segment_terrain();
@@ -221,8 +252,8 @@ TEST(NavigationDomain, ThetaSetsTheTerrainOfTheShortestPath) {
   double stretch_m = 0.0;
   for (int s : stretches[4]) stretch_m += d.graph().segments[s].length_m;
   const Eigen::VectorXd phi = d.RouteTrajectory(*d.MakeEnvironment(theta), d.default_shortest_path()).features;
-  EXPECT_NEAR(phi[1 + TerrainIndex(d, "grass")], stretch_m / d.length_scale_m(), 1e-12);
-  EXPECT_NEAR(phi[1 + TerrainIndex(d, "paved")], 1.0 - stretch_m / d.length_scale_m(), 1e-12);
+  EXPECT_NEAR(phi[1 + TerrainIndex(d, "grass")], stretch_m / d.length_unit_m(), 1e-9);
+  EXPECT_NEAR(phi[1 + TerrainIndex(d, "paved")], (d.length_scale_m() - stretch_m) / d.length_unit_m(), 1e-9);
 }
 
 void ExpectLengthOnlyPlanIsShortestPath(const NavigationDomain& d) {
@@ -232,7 +263,7 @@ void ExpectLengthOnlyPlanIsShortestPath(const NavigationDomain& d) {
   const Trajectory plan = d.Plan(*env, w);
   ExpectValidWalk(d, plan);
   EXPECT_EQ(plan.states, d.RouteTrajectory(*env, d.default_shortest_path()).states);
-  EXPECT_NEAR(plan.features[0], 1.0, 1e-12);
+  EXPECT_NEAR(plan.features[0], d.length_scale_m() / d.length_unit_m(), 1e-9);
 }
 
 TEST(NavigationDomain, LengthOnlyRewardFollowsTheShortestPath) {
@@ -246,7 +277,7 @@ void ExpectAsphaltAvoided(const NavigationDomain& d, bool alternative_must_exist
   const int asphalt = TerrainIndex(d, "asphalt");
   const auto env = d.MakeEnvironment(UniformTheta(d, asphalt));
   const double shortest_asphalt = d.RouteTrajectory(*env, d.default_shortest_path()).features[1 + asphalt];
-  EXPECT_NEAR(shortest_asphalt, 1.0, 1e-12);
+  EXPECT_NEAR(shortest_asphalt, d.length_scale_m() / d.length_unit_m(), 1e-9);
   Eigen::VectorXd w = Eigen::VectorXd::Zero(d.feature_dim());
   w[0] = -1.0;
   w[1 + asphalt] = -20.0;
@@ -262,7 +293,7 @@ void ExpectAsphaltAvoided(const NavigationDomain& d, bool alternative_must_exist
   ExpectValidWalk(d, plan);
   if (alternative) {
     EXPECT_LT(plan.features[1 + asphalt], shortest_asphalt - 1e-9);
-    EXPECT_GT(plan.features[0], 1.0);  // the detour is longer
+    EXPECT_GT(plan.features[0], d.length_scale_m() / d.length_unit_m());  // the detour is longer
   }
   // The user study's "avoid asphalt" w agrees.
   const Trajectory study = d.Plan(*env, d.user_study_weights());

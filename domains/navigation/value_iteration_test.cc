@@ -183,8 +183,8 @@ TEST(ValueIteration, PositiveRewardsStillArriveWithinTheHorizon) {
   EXPECT_TRUE(plan.reached_goal);
   const int hops = static_cast<int>(plan.states.size()) - 1;
   EXPECT_LE(hops, domain.horizon());
-  // Paid to drive, it drives further than the shortest route (length 1).
-  EXPECT_GT(plan.features[0], 1.5);
+  // Paid to drive, it drives further than the shortest route.
+  EXPECT_GT(plan.features[0], 1.5 * domain.length_scale_m() / domain.length_unit_m());
   EXPECT_GT(hops, static_cast<int>(domain.default_shortest_path().size()));
 }
 
