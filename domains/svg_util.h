@@ -1,6 +1,7 @@
 #pragma once
 // Helpers shared by the domains' SVG drawings (navigation map, tabletop):
-// escaping, coordinates, and the arrowheads that show a trajectory's direction.
+// escaping, coordinates, the look of trajectories A and B, and the arrowheads
+// that show a trajectory's direction.
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -10,6 +11,19 @@
 #include <vector>
 
 namespace cred::svg {
+
+// How trajectory A (index 0) and B (index 1) are drawn, the same in every
+// domain so a person sees one convention: A blue and solid, B magenta,
+// dashed and narrower, so both show where they overlap.
+struct TrajectoryStyle {
+  const char* id;
+  const char* label;
+  const char* colour;
+  double width;
+  const char* dash;  // "" for solid
+};
+inline constexpr TrajectoryStyle kTrajectoryStyles[2] = {{"trajectory-A", "A", "#1f5fd6", 7.0, ""},
+                                                         {"trajectory-B", "B", "#d61f9b", 3.5, "10 6"}};
 
 // Escapes XML's special characters for text and attribute values.
 inline std::string Escape(const std::string& text) {

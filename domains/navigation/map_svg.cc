@@ -13,18 +13,7 @@ namespace cred {
 
 namespace {
 
-struct Style {
-  const char* id;
-  const char* label;
-  const char* colour;
-  double width;
-  const char* dash;  // "" for solid
-};
-constexpr Style kStyles[2] = {{"trajectory-A", "A", "#1f5fd6", 7.0, ""},
-                              {"trajectory-B", "B", "#d61f9b", 3.5, "10 6"}};
-
 using svg::Escape;
-
 using svg::Num;
 
 // Maps metres (y north) to pixels (y down).
@@ -105,7 +94,7 @@ std::string RenderMapSvg(const MapPicture& picture) {
   svg << "</g>\n";
 
   for (size_t i = 0; i < picture.trajectories.size(); ++i) {
-    const Style& style = kStyles[i];
+    const svg::TrajectoryStyle& style = svg::kTrajectoryStyles[i];
     const Trajectory& t = *picture.trajectories[i];
     svg << "<g id=\"" << style.id << "\">\n";
     if (!t.path.empty()) {
@@ -143,7 +132,7 @@ std::string RenderMapSvg(const MapPicture& picture) {
     y += 20.0;
   }
   for (size_t i = 0; i < picture.trajectories.size(); ++i) {
-    const Style& style = kStyles[i];
+    const svg::TrajectoryStyle& style = svg::kTrajectoryStyles[i];
     svg << "<line x1=\"20\" y1=\"" << Num(y) << "\" x2=\"50\" y2=\"" << Num(y) << "\" stroke=\""
         << style.colour << "\" stroke-width=\"" << style.width << "\"";
     if (*style.dash) svg << " stroke-dasharray=\"" << style.dash << "\"";

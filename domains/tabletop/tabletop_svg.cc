@@ -15,17 +15,6 @@ namespace cred {
 
 namespace {
 
-struct PathStyle {
-  const char* id;
-  const char* label;
-  const char* colour;
-  double width;
-  const char* dash;  // "" for solid
-};
-// The same look as the navigation map, so a person sees one convention.
-constexpr PathStyle kPathStyles[2] = {{"trajectory-A", "A", "#1f5fd6", 6.0, ""},
-                                      {"trajectory-B", "B", "#d61f9b", 3.5, "9 6"}};
-
 // The user study's groups get fixed colours (none blue or magenta, the
 // paths' colours); any other group takes the next colour of the fallback list.
 const std::map<std::string, std::string>& KnownGroupColours() {
@@ -37,7 +26,6 @@ constexpr std::array<const char*, 5> kFallbackColours = {"#00897b", "#8d6e63", "
                                                          "#6d4c41"};
 
 using svg::Escape;
-
 using svg::Num;
 
 std::string Label(std::string name) {
@@ -137,10 +125,11 @@ void CheckDrawing(const TabletopDrawing& d) {
                               << "' (box, cylinder, sphere or ellipsoid)");
   }
   for (size_t i = 0; i < d.paths.size(); ++i) {
-    CRED_CHECK_ARG(d.paths[i].size() >= 2, "path " << kPathStyles[i].label << " has " << d.paths[i].size()
+    const char* label = svg::kTrajectoryStyles[i].label;
+    CRED_CHECK_ARG(d.paths[i].size() >= 2, "path " << label << " has " << d.paths[i].size()
                                                    << " points; at least two are needed");
     for (const Eigen::Vector2d& p : d.paths[i])
-      CRED_CHECK_ARG(Finite(p), "path " << kPathStyles[i].label << " has a non-finite point");
+      CRED_CHECK_ARG(Finite(p), "path " << label << " has a non-finite point");
   }
 }
 
@@ -247,7 +236,7 @@ std::string DrawTabletopSvg(const TabletopDrawing& d) {
       << "\" fill=\"#455a64\" font-weight=\"bold\">robot</text></g>\n";
 
   for (size_t i = 0; i < d.paths.size(); ++i) {
-    const PathStyle& style = kPathStyles[i];
+    const svg::TrajectoryStyle& style = svg::kTrajectoryStyles[i];
     std::vector<Eigen::Vector2d> px;
     for (const Eigen::Vector2d& p : d.paths[i]) px.push_back(frame(p));
     svg << "<g id=\"" << style.id << "\">\n"
@@ -295,7 +284,7 @@ std::string DrawTabletopSvg(const TabletopDrawing& d) {
     y += 20.0;
   }
   for (size_t i = 0; i < d.paths.size(); ++i) {
-    const PathStyle& style = kPathStyles[i];
+    const svg::TrajectoryStyle& style = svg::kTrajectoryStyles[i];
     svg << "<line x1=\"20\" y1=\"" << Num(y) << "\" x2=\"50\" y2=\"" << Num(y) << "\" stroke=\"" << style.colour
         << "\" stroke-width=\"" << style.width << "\"";
     if (*style.dash) svg << " stroke-dasharray=\"" << style.dash << "\"";
