@@ -1,12 +1,12 @@
 # cred_add_library(NAME DIR [DEPS ...]): one library from every DIR/*.cc that is
 # not a test (*_test.cc), a benchmark (*_bench.cc) or an executable's main
-# (*_main.cc, added by hand); each DIR/*_test.cc becomes a
+# (*_main.cc or main.cc, added by hand); each DIR/*_test.cc becomes a
 # GoogleTest binary registered with CTest. Globbing keeps parallel work on one
 # directory from colliding on a hand-kept source list.
 function(cred_add_library name dir)
   cmake_parse_arguments(ARG "" "" "DEPS;TEST_DEPS" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${dir}/*.cc)
-  list(FILTER sources EXCLUDE REGEX "_(test|bench|main)\\.cc$")
+  list(FILTER sources EXCLUDE REGEX "(_test|_bench|_main|/main)\\.cc$")
   add_library(${name} ${sources})
   target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(${name} PUBLIC ${ARG_DEPS})

@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "domains/domain.h"
+#include "common/domain.h"
 
 namespace cred {
 

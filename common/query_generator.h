@@ -18,7 +18,7 @@
 #include "common/belief.h"
 #include "common/method.h"
 #include "common/planning_backend.h"
-#include "domains/domain.h"
+#include "common/domain.h"
 
 namespace cred {
 

@@ -5,7 +5,7 @@
 #include "common/check.h"
 #include "common/seed.h"
 #include "common/users.h"
-#include "domains/domain.h"
+#include "common/domain.h"
 
 namespace cred {
 namespace {

@@ -17,7 +17,7 @@
 #include "common/session_config.h"
 #include "common/session_store.h"
 #include "common/users.h"
-#include "domains/domain.h"
+#include "common/domain.h"
 
 namespace cred {
 

@@ -40,7 +40,7 @@
 #include <string>
 #include <vector>
 
-#include "domains/domain.h"
+#include "common/domain.h"
 
 struct sqlite3;
 

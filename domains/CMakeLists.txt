@@ -1,4 +1,4 @@
-# domains/domain.h is the header-only interface; one library per domain, and
+# One library per domain (each implements common/domain.h), and
 # cred_domains (registry.h) to build any of them from a JSON config.
 add_subdirectory(navigation)
 add_subdirectory(lunar_lander)

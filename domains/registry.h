@@ -22,7 +22,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "domains/domain.h"
+#include "common/domain.h"
 
 namespace cred {
 

@@ -1,22 +1,29 @@
-# The LCM services: thin adapters over the common/ classes, the transport they
-# talk through, and the recorder. Every services/*.cc (not *_test.cc /
-# *_bench.cc) is part of cred_services; add a service's executable below.
-cred_add_library(cred_services ${CMAKE_CURRENT_SOURCE_DIR}
-  DEPS cred_common cred_lcmtypes PkgConfig::LCM spdlog::spdlog nlohmann_json::nlohmann_json
-       Threads::Threads
+# The LCM services: one folder per process (its class, main.cc and tests) and
+# wire/, what they all share (transport, channels, message conversions and
+# checks, the service runner and the common flags). Every *.cc of a folder
+# (not *_test.cc / *_bench.cc / main.cc) is part of that folder's library.
+
+cred_add_library(cred_wire ${CMAKE_CURRENT_SOURCE_DIR}/wire
+  DEPS cred_common cred_domains cred_lcmtypes PkgConfig::LCM spdlog::spdlog
+       nlohmann_json::nlohmann_json CLI11::CLI11 Threads::Threads
   TEST_DEPS GTest::gmock)
-target_link_libraries(cred_services PUBLIC cred_domains CLI11::CLI11)
+
+cred_add_library(cred_belief_sampler ${CMAKE_CURRENT_SOURCE_DIR}/belief_sampler DEPS cred_wire)
+cred_add_library(cred_designer ${CMAKE_CURRENT_SOURCE_DIR}/designer DEPS cred_wire)
+cred_add_library(cred_planner_worker ${CMAKE_CURRENT_SOURCE_DIR}/planner_worker DEPS cred_wire)
+cred_add_library(cred_preference_collector ${CMAKE_CURRENT_SOURCE_DIR}/preference_collector
+  DEPS cred_wire TEST_DEPS GTest::gmock)
+cred_add_library(cred_recorder ${CMAKE_CURRENT_SOURCE_DIR}/recorder
+  DEPS cred_wire TEST_DEPS GTest::gmock)
+
+# Every service, for the tools and tests that run a whole session in one process.
+add_library(cred_services INTERFACE)
+target_link_libraries(cred_services INTERFACE cred_belief_sampler cred_designer
+  cred_planner_worker cred_preference_collector cred_recorder)
 
 # One executable per service process (the designer is `cred run --transport udpm`).
-set(cred_service_executables
-  belief_sampler:cred-belief-sampler
-  planner_worker:cred-planner-worker
-  preference_collector:cred-preference-collector
-  recorder:cred-recorder)
-foreach(entry ${cred_service_executables})
-  string(REPLACE ":" ";" pair ${entry})
-  list(GET pair 0 source)
-  list(GET pair 1 executable)
-  add_executable(${executable} ${source}_main.cc)
-  target_link_libraries(${executable} PRIVATE cred_services)
+foreach(service belief_sampler planner_worker preference_collector recorder)
+  string(REPLACE "_" "-" executable "cred-${service}")
+  add_executable(${executable} ${service}/main.cc)
+  target_link_libraries(${executable} PRIVATE cred_${service})
 endforeach()

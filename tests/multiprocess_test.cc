@@ -21,8 +21,8 @@
 
 #include "common/session_store.h"
 #include "common/testing/temp_dir.h"
-#include "services/channels.h"
-#include "services/transport.h"
+#include "services/wire/channels.h"
+#include "services/wire/transport.h"
 
 extern char** environ;
 

@@ -22,7 +22,7 @@ target_link_libraries(cred-report PRIVATE cred_common CLI11::CLI11)
 add_executable(cred-train-vae cred_train_vae.cc)
 target_link_libraries(cred-train-vae PRIVATE cred_tabletop CLI11::CLI11)
 
-# cred-replay: republishes a recorded session's LCM messages (services/session_replay.h).
+# cred-replay: republishes a recorded session's LCM messages (services/recorder/session_replay.h).
 add_executable(cred-replay cred_replay.cc)
 target_link_libraries(cred-replay PRIVATE cred_services)
 

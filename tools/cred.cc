@@ -15,14 +15,14 @@
 
 #include "common/planning_backend.h"
 #include "domains/registry.h"
-#include "services/belief_sampler_service.h"
-#include "services/cli.h"
-#include "services/designer.h"
-#include "services/planner_worker.h"
-#include "services/preference_collector.h"
-#include "services/recorder.h"
-#include "services/remote_planning_backend.h"
-#include "services/transport.h"
+#include "services/belief_sampler/belief_sampler_service.h"
+#include "services/wire/cli.h"
+#include "services/designer/designer.h"
+#include "services/planner_worker/planner_worker.h"
+#include "services/preference_collector/preference_collector.h"
+#include "services/recorder/recorder.h"
+#include "services/designer/remote_planning_backend.h"
+#include "services/wire/transport.h"
 
 namespace cred {
 namespace {

@@ -26,7 +26,7 @@
 #include "common/session_runner.h"
 #include "common/session_store.h"
 #include "domains/registry.h"
-#include "services/cli.h"
+#include "services/wire/cli.h"
 
 namespace cred {
 namespace {

@@ -1,4 +1,4 @@
-// cred-replay: republishes a recorded session on LCM (services/session_replay.h)
+// cred-replay: republishes a recorded session on LCM (services/recorder/session_replay.h)
 // so lcm-spy, a second recorder or any subscriber sees it again, e.g.
 //   cred-replay --db cred-session.db --speed 5
 //   cred-replay --db cred-session.db --list
@@ -12,9 +12,9 @@
 
 #include "common/check.h"
 #include "common/session_store.h"
-#include "services/cli.h"
-#include "services/session_replay.h"
-#include "services/transport.h"
+#include "services/wire/cli.h"
+#include "services/recorder/session_replay.h"
+#include "services/wire/transport.h"
 
 namespace {
 

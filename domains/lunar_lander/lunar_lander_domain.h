@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "common/memo_cache.h"
-#include "domains/domain.h"
+#include "common/domain.h"
 #include "domains/lunar_lander/landing_planner.h"
 #include "domains/lunar_lander/lander_simulator.h"
 

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "domains/domain.h"
+#include "common/domain.h"
 
 namespace cred {
 

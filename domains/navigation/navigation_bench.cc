@@ -9,7 +9,7 @@
 #include <string>
 
 #include "domains/navigation/navigation_domain.h"
-#include "domains/navigation/splitmix.h"
+#include "common/splitmix.h"
 #include "domains/navigation/synthetic_city.h"
 
 namespace cred {

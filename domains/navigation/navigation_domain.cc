@@ -8,7 +8,7 @@
 
 #include "common/check.h"
 #include "domains/navigation/map_svg.h"
-#include "domains/navigation/splitmix.h"
+#include "common/splitmix.h"
 
 namespace cred {
 

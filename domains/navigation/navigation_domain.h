@@ -36,7 +36,7 @@
 #include <string>
 #include <vector>
 
-#include "domains/domain.h"
+#include "common/domain.h"
 #include "domains/navigation/osm_import.h"
 #include "domains/navigation/street_graph.h"
 #include "domains/navigation/terrain.h"

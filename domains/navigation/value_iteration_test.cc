@@ -11,7 +11,7 @@
 
 #include "common/check.h"
 #include "domains/navigation/navigation_domain.h"
-#include "domains/navigation/splitmix.h"
+#include "common/splitmix.h"
 #include "domains/navigation/synthetic_city.h"
 #include "domains/navigation/test_maps.h"
 

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "common/check.h"
-#include "domains/navigation/splitmix.h"
+#include "common/splitmix.h"
 
 namespace cred {
 

@@ -7,7 +7,7 @@
 #include <set>
 
 #include "common/check.h"
-#include "domains/navigation/splitmix.h"
+#include "common/splitmix.h"
 
 namespace cred {
 namespace {

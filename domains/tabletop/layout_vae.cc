@@ -9,7 +9,7 @@
 #include <utility>
 
 #include "common/check.h"
-#include "domains/navigation/splitmix.h"
+#include "common/splitmix.h"
 
 namespace cred {
 

@@ -15,7 +15,7 @@
 
 #include "common/check.h"
 #include "common/testing/temp_dir.h"
-#include "domains/navigation/splitmix.h"
+#include "common/splitmix.h"
 
 namespace cred {
 namespace {

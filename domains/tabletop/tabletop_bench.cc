@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <vector>
 
-#include "domains/navigation/splitmix.h"
+#include "common/splitmix.h"
 #include "domains/tabletop/tabletop_domain.h"
 
 namespace cred {

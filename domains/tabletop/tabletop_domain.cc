@@ -8,7 +8,7 @@
 
 #include "common/check.h"
 #include "common/seed.h"
-#include "domains/navigation/splitmix.h"
+#include "common/splitmix.h"
 #include "domains/tabletop/tabletop_svg.h"
 
 namespace cred {

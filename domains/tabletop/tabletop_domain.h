@@ -44,7 +44,7 @@
 #include <vector>
 
 #include "common/memo_cache.h"
-#include "domains/domain.h"
+#include "common/domain.h"
 #include "domains/tabletop/chomp_planner.h"
 #include "domains/tabletop/layout.h"
 #include "domains/tabletop/layout_vae.h"

@@ -6,7 +6,7 @@
 
 #include <vector>
 
-#include "domains/domain.h"
+#include "common/domain.h"
 #include "domains/tabletop/offscreen_render.h"
 #include "domains/tabletop/tabletop_scene.h"
 

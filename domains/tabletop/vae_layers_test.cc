@@ -8,7 +8,7 @@
 #include <utility>
 
 #include "common/check.h"
-#include "domains/navigation/splitmix.h"
+#include "common/splitmix.h"
 
 namespace cred {
 namespace {

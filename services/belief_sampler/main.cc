@@ -1,0 +1,21 @@
+// cred-belief-sampler: owns the posterior over w of a session.
+
+#include <CLI/CLI.hpp>
+
+#include "services/belief_sampler/belief_sampler_service.h"
+#include "services/wire/service_runner.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"cred-belief-sampler: on each PREFERENCE re-samples the belief over w (adaptive "
+               "Metropolis) and publishes BELIEF; sampling options come from the session config"};
+  cred::TransportFlags transport_flags;
+  cred::BeliefSamplerService::Options options;
+  cred::AddTransportFlags(app, &transport_flags, std::string("default ") + cred::kDefaultUdpmUrl);
+  app.add_option("--session", options.session_filter,
+                 "Serve only this session id (default: the latest session announced)");
+  CLI11_PARSE(app, argc, argv);
+  return cred::RunService("cred-belief-sampler", [&](cred::Transport& transport) {
+    cred::BeliefSamplerService service(transport, options);
+    cred::WaitForTerminationSignal();
+  }, transport_flags);
+}

@@ -1,0 +1,208 @@
+#include "services/designer/remote_planning_backend.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <chrono>
+#include <stdexcept>
+
+#include "services/wire/channels.h"
+#include "services/wire/round_messages.h"
+
+namespace cred {
+
+RemotePlanningBackend::RemotePlanningBackend(Transport& transport, Options options)
+    : transport_(transport), options_(std::move(options)), stamper_(options_.sender) {
+  CRED_CHECK_ARG(!options_.domain.empty(), "the backend needs the session's domain name");
+  CRED_CHECK_ARG(options_.worker_timeout_ms >= 50,
+                 "worker_timeout_ms must be >= 50, got " << options_.worker_timeout_ms);
+  heartbeat_sub_ = transport_.Subscribe<heartbeat_t>(
+      channels::kHeartbeat, [this](const heartbeat_t& b, const RawView&) { OnHeartbeat(b); });
+  result_sub_ = transport_.Subscribe<plan_result_t>(
+      channels::kPlanResult, [this](const plan_result_t& r, const RawView&) { OnResult(r); });
+}
+
+RemotePlanningBackend::~RemotePlanningBackend() {
+  transport_.Unsubscribe(heartbeat_sub_);
+  transport_.Unsubscribe(result_sub_);
+}
+
+void RemotePlanningBackend::BeginRound(const std::string& session_id, int round) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  session_id_ = session_id;
+  round_ = round;
+}
+
+void RemotePlanningBackend::OnHeartbeat(const heartbeat_t& beat) {
+  if (beat.domain != options_.domain || beat.worker_id.empty()) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (beat.state == heartbeat_t::STATE_STOPPING) {
+    last_heard_utime_.erase(beat.worker_id);
+  } else {
+    // Receive time, not the sender's clock: hosts' clocks may disagree.
+    last_heard_utime_[beat.worker_id] = NowUtime();
+  }
+  cv_.notify_all();
+}
+
+void RemotePlanningBackend::OnResult(const plan_result_t& result) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!result.worker_id.empty()) last_heard_utime_[result.worker_id] = NowUtime();
+  auto it = pending_.find(result.request_id);
+  if (it == pending_.end() || it->second.done) {
+    // Another worker answered first, or a request of an earlier Run().
+    ++stats_.duplicates_dropped;
+    return;
+  }
+  if (const std::string bad = validator_.Check(result); !bad.empty()) {
+    // Rejected; Run() sends the request to another worker.
+    spdlog::warn("rejected {} from '{}' for request {}: {}", channels::kPlanResult,
+                 result.worker_id, result.request_id, bad);
+    it->second.worker_id.clear();
+    cv_.notify_all();
+    return;
+  }
+  Pending& p = it->second;
+  ++stats_.results_received;
+  p.done = true;
+  p.plan_ms = std::isfinite(result.plan_ms) ? std::max(0.0, result.plan_ms) : 0.0;
+  if (!result.trajectories.empty()) {
+    const double sample = p.plan_ms / static_cast<double>(result.trajectories.size());
+    ms_per_trajectory_ = ms_per_trajectory_ < 0 ? sample : 0.8 * ms_per_trajectory_ + 0.2 * sample;
+  }
+  if (!result.error.empty()) {
+    p.error = result.worker_id + ": " + result.error;
+  } else {
+    try {
+      for (const auto& t : result.trajectories) p.trajectories.push_back(FromMessage(t));
+      const size_t expected = p.job.kind == PlanJob::Kind::kRandomRollouts
+                                  ? static_cast<size_t>(p.job.count)
+                                  : static_cast<size_t>(p.job.weights.rows());
+      CRED_CHECK_ARG(p.trajectories.size() == expected,
+                     "result has " << p.trajectories.size() << " trajectories, expected "
+                                   << expected);
+    } catch (const std::exception& e) {
+      p.error = result.worker_id + " sent a malformed result: " + e.what();
+    }
+  }
+  cv_.notify_all();
+}
+
+std::vector<std::string> RemotePlanningBackend::LiveWorkersLocked() const {
+  const int64_t now = NowUtime();
+  std::vector<std::string> live;
+  for (const auto& [id, heard] : last_heard_utime_) {
+    if (now - heard <= int64_t{options_.worker_timeout_ms} * 1000) live.push_back(id);
+  }
+  return live;  // std::map keeps them sorted
+}
+
+std::vector<std::string> RemotePlanningBackend::LiveWorkers() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return LiveWorkersLocked();
+}
+
+bool RemotePlanningBackend::WaitForWorkers(int count, int timeout_ms) const {
+  std::unique_lock<std::mutex> lock(mutex_);
+  return cv_.wait_for(lock, std::chrono::milliseconds(timeout_ms),
+                      [&] { return static_cast<int>(LiveWorkersLocked().size()) >= count; });
+}
+
+RemotePlanningBackend::Stats RemotePlanningBackend::stats() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return stats_;
+}
+
+void RemotePlanningBackend::Send(int64_t request_id, const Pending& pending) {
+  const plan_request_t message =
+      ToMessage(pending.job, stamper_.Make(session_id_, round_), request_id, pending.worker_id,
+                options_.domain);
+  transport_.Publish(channels::kPlanRequest, message);
+}
+
+std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vector<PlanJob>& jobs) {
+  const auto start = std::chrono::steady_clock::now();
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (!cv_.wait_for(lock, std::chrono::milliseconds(options_.no_worker_timeout_ms),
+                    [&] { return !LiveWorkersLocked().empty(); })) {
+    throw std::runtime_error("no planner worker for domain '" + options_.domain +
+                             "' has sent a heartbeat within " +
+                             std::to_string(options_.no_worker_timeout_ms) + " ms");
+  }
+  // Every live worker gets a share; parts are assigned round-robin.
+  std::vector<std::string> workers = LiveWorkersLocked();
+  const int parts_per_job =
+      std::max<int>(1, (workers.size() + jobs.size() - 1) / std::max<size_t>(1, jobs.size()));
+  struct Part {
+    size_t job;
+    int64_t request_id;
+  };
+  std::vector<Part> parts;
+  size_t next_worker = 0;
+  pending_.clear();  // late results of an earlier Run() count as duplicates
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    int pieces = parts_per_job;
+    if (options_.min_part_ms > 0 && ms_per_trajectory_ >= 0) {
+      const double size = jobs[j].kind == PlanJob::Kind::kRandomRollouts
+                              ? jobs[j].count
+                              : static_cast<double>(jobs[j].weights.rows());
+      const double expected_ms = size * ms_per_trajectory_;
+      pieces = std::clamp(static_cast<int>(expected_ms / options_.min_part_ms), 1, parts_per_job);
+    }
+    for (PlanJob& piece : SplitPlanJob(jobs[j], pieces)) {
+      const int64_t id = next_request_id_++;
+      Pending& p = pending_[id];
+      p.job = std::move(piece);
+      p.worker_id = workers[next_worker++ % workers.size()];
+      parts.push_back({j, id});
+      Send(id, p);
+      ++stats_.requests_sent;
+    }
+  }
+  // Wait for every part; re-assign parts whose worker has gone silent.
+  auto no_worker_since = std::chrono::steady_clock::now();
+  for (;;) {
+    const bool all_done = std::all_of(parts.begin(), parts.end(),
+                                      [&](const Part& p) { return pending_[p.request_id].done; });
+    if (all_done) break;
+    cv_.wait_for(lock, std::chrono::milliseconds(std::max(10, options_.worker_timeout_ms / 4)));
+    workers = LiveWorkersLocked();
+    if (workers.empty()) {
+      if (std::chrono::steady_clock::now() - no_worker_since >
+          std::chrono::milliseconds(options_.no_worker_timeout_ms)) {
+        throw std::runtime_error("all planner workers fell silent with requests outstanding");
+      }
+      continue;
+    }
+    no_worker_since = std::chrono::steady_clock::now();
+    for (const Part& part : parts) {
+      Pending& p = pending_[part.request_id];
+      if (p.done || std::find(workers.begin(), workers.end(), p.worker_id) != workers.end()) {
+        continue;
+      }
+      spdlog::warn("planner worker '{}' is silent or sent a bad result; re-assigning request {} "
+                   "to '{}'",
+                   p.worker_id, part.request_id, workers[next_worker % workers.size()]);
+      p.worker_id = workers[next_worker++ % workers.size()];
+      Send(part.request_id, p);
+      ++stats_.reassigned;
+    }
+  }
+  std::vector<std::vector<Trajectory>> out(jobs.size());
+  double critical_ms = 0.0;
+  for (const Part& part : parts) critical_ms = std::max(critical_ms, pending_[part.request_id].plan_ms);
+  stats_.planning_ms += critical_ms;
+  stats_.wait_ms +=
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  for (const Part& part : parts) {
+    Pending& p = pending_[part.request_id];
+    if (!p.error.empty()) throw std::runtime_error("plan request failed: " + p.error);
+    auto& dest = out[part.job];
+    dest.insert(dest.end(), std::make_move_iterator(p.trajectories.begin()),
+                std::make_move_iterator(p.trajectories.end()));
+  }
+  return out;
+}
+
+}  // namespace cred

@@ -1,0 +1,98 @@
+#pragma once
+// The designer's PlanningBackend over LCM: splits plan jobs across the
+// planner workers that are alive (heard from within worker_timeout_ms),
+// addresses each PLAN_REQUEST to one worker by id, re-assigns a request whose
+// worker has fallen silent, and drops duplicate or late PLAN_RESULTs by
+// request id.
+
+#include <condition_variable>
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "common/planning_backend.h"
+#include "services/wire/message_validator.h"
+#include "services/wire/messages.h"
+#include "services/wire/transport.h"
+
+namespace cred {
+
+class RemotePlanningBackend : public PlanningBackend {
+ public:
+  struct Options {
+    std::string domain;  // only workers announcing this domain get work
+    // A worker whose last heartbeat is older than this is considered gone
+    // and its outstanding requests go to another worker.
+    int worker_timeout_ms = 1000;
+    // How long Run() waits for the first worker to appear, and how long it
+    // waits in all for a job without any live worker, before failing.
+    int no_worker_timeout_ms = 10000;
+    // A job is split across workers only into parts expected to plan for at
+    // least this long (from the workers' measured time per trajectory), so
+    // work smaller than a message round trip is not fanned out. 0: always
+    // split across every live worker.
+    double min_part_ms = 2.0;
+    std::string sender = "designer";
+  };
+
+  RemotePlanningBackend(Transport& transport, Options options);
+  ~RemotePlanningBackend() override;
+
+  // Headers of the requests carry this session and round.
+  void BeginRound(const std::string& session_id, int round) override;
+
+  std::vector<std::vector<Trajectory>> Run(const std::vector<PlanJob>& jobs) override;
+
+  // Workers heard from within worker_timeout_ms, sorted by id.
+  std::vector<std::string> LiveWorkers() const;
+  // Blocks until at least `count` workers are live or timeout_ms passes.
+  bool WaitForWorkers(int count, int timeout_ms) const;
+
+  struct Stats {
+    int64_t requests_sent = 0;
+    int64_t reassigned = 0;          // requests re-sent to another worker
+    int64_t duplicates_dropped = 0;  // results for requests already done
+    int64_t results_received = 0;
+    // Time inside Run(), and of it the workers' planning on the critical
+    // path (per Run, the longest plan_ms of its requests: they run in
+    // parallel); the rest is messaging, queueing and re-assignment.
+    double wait_ms = 0.0;
+    double planning_ms = 0.0;
+  };
+  Stats stats() const;
+
+ private:
+  struct Pending {
+    PlanJob job;
+    std::string worker_id;
+    bool done = false;
+    double plan_ms = 0.0;  // the worker's own planning time
+    std::string error;
+    std::vector<Trajectory> trajectories;
+  };
+  void OnHeartbeat(const heartbeat_t& beat);
+  void OnResult(const plan_result_t& result);
+  // Requires mutex_.
+  std::vector<std::string> LiveWorkersLocked() const;
+  void Send(int64_t request_id, const Pending& pending);
+
+  Transport& transport_;
+  Options options_;
+  HeaderStamper stamper_;
+  mutable std::mutex mutex_;
+  mutable std::condition_variable cv_;
+  std::map<std::string, int64_t> last_heard_utime_;  // worker id → heartbeat time
+  std::map<int64_t, Pending> pending_;               // request id → request
+  int64_t next_request_id_ = 1;
+  std::string session_id_;
+  int round_ = 0;
+  double ms_per_trajectory_ = -1.0;  // moving average over results; < 0: none yet
+  Stats stats_;
+  MessageValidator validator_;  // sizes and finite values of results
+  SubscriptionId heartbeat_sub_ = 0;
+  SubscriptionId result_sub_ = 0;
+};
+
+}  // namespace cred

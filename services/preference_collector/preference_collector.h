@@ -1,0 +1,68 @@
+#pragma once
+// Preference collector: shows each QUERY to whoever answers and publishes the
+// PREFERENCE. Answerers: a simulated user that answers with the session's
+// ground-truth w (SESSION_START's true_w; noiseless or Boltzmann-rational as
+// the session config's user says), or a person at a terminal who sees both
+// options' features and types A or B.
+
+#include <cstdio>
+#include <iosfwd>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <vector>
+#include <string>
+
+#include "common/likelihood.h"
+#include "common/users.h"
+#include "services/wire/message_validator.h"
+#include "services/wire/messages.h"
+#include "services/wire/subscriptions.h"
+#include "services/wire/transport.h"
+#include "services/wire/work_queue.h"
+
+namespace cred {
+
+class PreferenceCollector {
+ public:
+  struct Options {
+    std::string sender = "preference-collector";
+    enum class Mode { kSimulated, kTerminal };
+    Mode mode = Mode::kSimulated;
+    std::istream* in = nullptr;   // terminal input (default std::cin)
+    std::ostream* out = nullptr;  // terminal output (default std::cout)
+    // Only this session is answered; empty: the first SESSION_START heard.
+    std::string session_filter;
+  };
+
+  PreferenceCollector(Transport& transport, Options options);
+  ~PreferenceCollector();
+  PreferenceCollector(const PreferenceCollector&) = delete;
+  PreferenceCollector& operator=(const PreferenceCollector&) = delete;
+
+  int64_t answered() const;
+  int64_t rejected() const;
+
+ private:
+  void OnSessionStart(const session_start_t& start);
+  void OnQuery(const query_t& query);
+  void Answer(const query_t& query);
+  // Asks at the terminal until it reads A or B; nullopt at end of input.
+  std::optional<cred::Answer> AskPerson(const query_t& query);
+
+  Transport& transport_;
+  Options options_;
+  HeaderStamper stamper_;
+  std::unique_ptr<WorkQueue> queue_;
+  mutable std::mutex mutex_;
+  std::string session_id_;
+  std::vector<std::string> feature_names_;
+  int last_round_answered_ = 0;
+  int64_t answered_ = 0;
+  int64_t rejected_ = 0;
+  std::unique_ptr<SimulatedUser> user_;
+  MessageValidator validator_;  // sizes, dimensions, finite values
+  Subscriptions subscriptions_;  // last: unsubscribed first
+};
+
+}  // namespace cred

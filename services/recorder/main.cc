@@ -1,0 +1,26 @@
+// cred-recorder: persists every query round (and every raw message) of the
+// sessions it hears to a SQLite file.
+
+#include <CLI/CLI.hpp>
+
+#include "services/recorder/recorder.h"
+#include "services/wire/service_runner.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"cred-recorder: hears every CRED_ channel and writes each completed round to a "
+               "SQLite file in one transaction, with the raw messages for exact replay"};
+  cred::TransportFlags transport_flags;
+  cred::Recorder::Options options;
+  options.db_path = "cred-session.db";
+  cred::AddTransportFlags(app, &transport_flags, std::string("default ") + cred::kDefaultUdpmUrl);
+  app.add_option("--db", options.db_path, "SQLite file (created if absent; resumed if present)")
+      ->capture_default_str();
+  app.add_option("--session", options.session_id, "Record only this session id (default: all)");
+  app.add_flag("!--no-raw", options.keep_raw_messages, "Do not keep the raw messages");
+  CLI11_PARSE(app, argc, argv);
+  return cred::RunService("cred-recorder", [&](cred::Transport& transport) {
+    cred::Recorder recorder(transport, options);
+    cred::WaitForTerminationSignal();
+    recorder.Flush();
+  }, transport_flags);
+}

@@ -1,0 +1,415 @@
+#include "services/recorder/recorder.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <future>
+#include <thread>
+#include <type_traits>
+#include <utility>
+#include <variant>
+
+#include "common/check.h"
+#include "services/wire/channels.h"
+
+namespace cred {
+
+struct Recorder::Event {
+  enum class Kind { kMessage, kFlush, kStop };
+  Kind kind = Kind::kMessage;
+  std::string channel;
+  header_t header{};
+  // Only the types the writer reads beyond their header are kept decoded.
+  std::variant<std::monostate, session_start_t, query_t, round_t, session_end_t> decoded;
+  RawMessage raw;
+  std::promise<void> done;  // kFlush / kStop
+};
+
+struct Recorder::SessionState {
+  bool row_exists = false;  // the sessions table has it (maybe a placeholder)
+  int last_committed = -1;  // highest round stored
+  std::map<int, std::vector<RawMessage>> pending;  // round -> raw, not yet committed
+  std::map<int, query_t> queries;                  // round -> its latest QUERY
+};
+
+namespace {
+
+RoundRecord ToRoundRecord(const round_t& m, const query_t* query,
+                          const std::optional<RoundRecord>& stored) {
+  RoundRecord r;
+  r.session_id = m.header.session_id;
+  r.round = m.header.round;
+  r.method = m.method;
+  r.theta = ToEigen(m.theta);
+  r.a.features = ToEigen(m.features_a);
+  r.b.features = ToEigen(m.features_b);
+  r.info_gain = m.info_gain;
+  r.answer = m.answer;
+  r.belief_mean = ToEigen(m.belief_mean);
+  if (m.has_accuracy) r.accuracy = m.accuracy;
+  r.wall_ms = m.wall_ms;
+  r.generation_ms = m.generation_ms;
+  r.environments_evaluated = m.environments_evaluated;
+  r.utime = m.header.utime;
+
+  const auto same_features = [&](const Trajectory& a, const Trajectory& b) {
+    return a.features == r.a.features && b.features == r.b.features;
+  };
+  if (query != nullptr) {
+    Trajectory a = FromMessage(query->a);
+    Trajectory b = FromMessage(query->b);
+    if (same_features(a, b)) {
+      r.a = std::move(a);
+      r.b = std::move(b);
+      return r;
+    }
+    spdlog::warn("recorder: round {} of {}: its QUERY shows other trajectories than its ROUND; "
+                 "storing the ROUND's features without paths",
+                 r.round, r.session_id);
+  } else if (stored && same_features(stored->a, stored->b)) {
+    // A re-delivered ROUND after a restart: the stored paths are this round's.
+    r.a = stored->a;
+    r.b = stored->b;
+    return r;
+  } else {
+    spdlog::warn("recorder: round {} of {}: its QUERY was not heard; storing features without "
+                 "paths",
+                 r.round, r.session_id);
+  }
+  r.a.note = r.b.note = "trajectory not recorded: the round's QUERY was not heard";
+  return r;
+}
+
+}  // namespace
+
+Recorder::Recorder(Transport& transport, Options options)
+    : transport_(transport),
+      options_(std::move(options)),
+      store_([&] {
+        CRED_CHECK_ARG(!options_.db_path.empty(), "the recorder needs a database path");
+        CRED_CHECK_ARG(options_.flush_interval_ms >= 1,
+                       "flush_interval_ms must be >= 1, got " << options_.flush_interval_ms);
+        return SessionStore::Open(options_.db_path);
+      }()) {
+  writer_ = std::thread([this] { WriterLoop(); });
+  try {
+    Listen<session_start_t>(channels::kSessionStart);
+    Listen<belief_t>(channels::kBelief);
+    Listen<plan_request_t>(channels::kPlanRequest);
+    Listen<plan_result_t>(channels::kPlanResult);
+    Listen<query_t>(channels::kQuery);
+    Listen<preference_t>(channels::kPreference);
+    Listen<heartbeat_t>(channels::kHeartbeat);
+    Listen<round_t>(channels::kRound);
+    Listen<session_end_t>(channels::kSessionEnd);
+  } catch (...) {
+    for (SubscriptionId id : subscriptions_) transport_.Unsubscribe(id);
+    auto stop = std::make_unique<Event>();
+    stop->kind = Event::Kind::kStop;
+    Enqueue(std::move(stop));
+    writer_.join();
+    throw;
+  }
+  static_assert(channels::kAll.size() == 9, "the recorder listens to every channel");
+  spdlog::info("recorder: recording {} to {}",
+               options_.session_id.empty() ? "every session" : "session " + options_.session_id,
+               options_.db_path);
+}
+
+Recorder::~Recorder() {
+  for (SubscriptionId id : subscriptions_) transport_.Unsubscribe(id);
+  auto stop = std::make_unique<Event>();
+  stop->kind = Event::Kind::kStop;
+  std::future<void> stopped = stop->done.get_future();
+  Enqueue(std::move(stop));
+  stopped.wait();
+  writer_.join();
+}
+
+void Recorder::Flush() {
+  auto flush = std::make_unique<Event>();
+  flush->kind = Event::Kind::kFlush;
+  std::future<void> done = flush->done.get_future();
+  Enqueue(std::move(flush));
+  done.wait();
+}
+
+bool Recorder::WaitForCommits(int64_t sessions_finished, int64_t rounds, int timeout_ms) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  bool reached = false;
+  while (true) {
+    const Stats s = stats();
+    reached = s.sessions_finished >= sessions_finished && s.rounds_committed + s.rounds_duplicate >= rounds;
+    if (reached || std::chrono::steady_clock::now() >= deadline) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  Flush();
+  return reached;
+}
+
+Recorder::Stats Recorder::stats() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return stats_;
+}
+
+// ------------------------------------------------------- dispatch thread side
+
+template <class T>
+void Recorder::Listen(const char* channel) {
+  subscriptions_.push_back(transport_.Subscribe(
+      channel, [this, channel](const RawView& raw) { OnMessage<T>(channel, raw); },
+      options_.queue_capacity));
+}
+
+template <class T>
+void Recorder::OnMessage(const char* channel, const RawView& raw) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++stats_.messages_received;
+  }
+  T message{};
+  std::string reason = DecodeMessage(raw, &message);
+  if (reason.empty()) reason = validator_.Check(message);
+  if (!reason.empty()) {
+    spdlog::warn("recorder: rejected {} from {}: {}", channel,
+                 message.header.sender.empty() ? "<unknown>" : message.header.sender, reason);
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++stats_.messages_rejected;
+    return;
+  }
+  const bool has_session = !std::is_same_v<T, heartbeat_t>;
+  if (has_session && !options_.session_id.empty() &&
+      message.header.session_id != options_.session_id) {
+    spdlog::debug("recorder: ignoring {} of session {}", channel, message.header.session_id);
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++stats_.messages_foreign;
+    return;
+  }
+  auto event = std::make_unique<Event>();
+  event->channel = channel;
+  event->header = message.header;
+  event->raw.session_id = message.header.session_id;
+  if (has_session) event->raw.round = message.header.round;
+  event->raw.channel = channel;
+  event->raw.utime = raw.recv_utime;
+  event->raw.bytes.assign(raw.data, raw.data + raw.size);
+  if constexpr (std::is_same_v<T, session_start_t> || std::is_same_v<T, query_t> ||
+                std::is_same_v<T, round_t> || std::is_same_v<T, session_end_t>) {
+    event->decoded = std::move(message);
+  }
+  Enqueue(std::move(event));
+}
+
+void Recorder::Enqueue(std::unique_ptr<Event> event) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    queue_.push_back(std::move(event));
+  }
+  wake_.notify_one();
+}
+
+// --------------------------------------------------------------- writer side
+
+void Recorder::WriterLoop() {
+  const auto interval = std::chrono::milliseconds(options_.flush_interval_ms);
+  auto next_flush = std::chrono::steady_clock::now() + interval;
+  for (;;) {
+    std::unique_ptr<Event> event;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      wake_.wait_until(lock, next_flush, [this] { return !queue_.empty(); });
+      if (!queue_.empty()) {
+        event = std::move(queue_.front());
+        queue_.pop_front();
+      }
+    }
+    if (event == nullptr || std::chrono::steady_clock::now() >= next_flush) {
+      FlushUnowned();
+      next_flush = std::chrono::steady_clock::now() + interval;
+    }
+    if (event == nullptr) continue;
+    if (event->kind == Event::Kind::kMessage) {
+      Process(*event);
+      continue;
+    }
+    if (event->kind == Event::Kind::kStop) {
+      // Rounds still in progress keep their messages, outside rounds.
+      for (auto& [id, state] : sessions_) {
+        for (auto& [round, messages] : state->pending) {
+          for (RawMessage& r : messages) Keep(std::move(r), false, state.get());
+        }
+        state->pending.clear();
+      }
+    }
+    FlushUnowned();
+    event->done.set_value();
+    if (event->kind == Event::Kind::kStop) return;
+  }
+}
+
+void Recorder::Process(Event& event) {
+  try {
+    if (event.channel == channels::kSessionStart) {
+      OnSessionStart(event);
+    } else if (event.channel == channels::kRound) {
+      OnRound(event);
+    } else if (event.channel == channels::kSessionEnd) {
+      OnSessionEnd(event);
+    } else if (event.channel == channels::kHeartbeat) {
+      Keep(std::move(event.raw), false, nullptr);
+    } else {
+      SessionState& state = State(event.header.session_id);
+      if (event.channel == channels::kQuery) {
+        state.queries[event.header.round] = std::get<query_t>(event.decoded);
+      }
+      Keep(std::move(event.raw), event.header.round > state.last_committed, &state);
+    }
+  } catch (const std::exception& e) {
+    spdlog::error("recorder: {} of session {} round {} not recorded: {}", event.channel,
+                  event.header.session_id, event.header.round, e.what());
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++stats_.store_errors;
+  }
+}
+
+Recorder::SessionState& Recorder::State(const std::string& session_id) {
+  auto it = sessions_.find(session_id);
+  if (it != sessions_.end()) return *it->second;
+  // First word of this session since the recorder started: resume from the
+  // database.
+  auto state = std::make_unique<SessionState>();
+  state->row_exists = store_.LoadSession(session_id).has_value();
+  if (const auto last = store_.LastRound(session_id)) state->last_committed = last->round;
+  return *sessions_.emplace(session_id, std::move(state)).first->second;
+}
+
+void Recorder::EnsureSessionRow(const std::string& session_id, const header_t& header,
+                                const std::string& method) {
+  SessionState& state = State(session_id);
+  if (state.row_exists) return;
+  SessionRecord placeholder;
+  placeholder.id = session_id;
+  placeholder.placeholder = true;
+  placeholder.method = method;
+  placeholder.started_utime = header.utime;
+  store_.UpsertSession(placeholder);
+  state.row_exists = true;
+  spdlog::warn("recorder: session {} is recorded without its SESSION_START so far "
+               "(placeholder row until it is heard)",
+               session_id);
+}
+
+void Recorder::OnSessionStart(Event& event) {
+  const auto& m = std::get<session_start_t>(event.decoded);
+  SessionRecord s;
+  s.id = m.header.session_id;
+  s.domain = m.domain;
+  s.method = m.method;
+  s.seed = static_cast<uint64_t>(m.seed);
+  s.config_json = m.config_json;
+  s.feature_names = m.feature_names;
+  s.theta_dim = m.theta_dim;
+  s.num_rounds = m.num_rounds;
+  if (m.has_true_w) s.true_w = ToEigen(m.true_w);
+  s.started_utime = m.header.utime;
+  SessionState& state = State(s.id);
+  try {
+    store_.UpsertSession(s);
+    state.row_exists = true;
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++stats_.sessions_started;
+  } catch (const std::exception& e) {
+    spdlog::error("recorder: SESSION_START of {} not stored: {}", s.id, e.what());
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++stats_.store_errors;
+  }
+  Keep(std::move(event.raw), false, &state);
+}
+
+void Recorder::OnRound(Event& event) {
+  const auto& m = std::get<round_t>(event.decoded);
+  const std::string& id = m.header.session_id;
+  const int round = m.header.round;
+  EnsureSessionRow(id, m.header, m.method);
+  SessionState& state = State(id);
+
+  const auto query = state.queries.find(round);
+  const query_t* heard = query == state.queries.end() ? nullptr : &query->second;
+  const RoundRecord record =
+      ToRoundRecord(m, heard, heard == nullptr ? store_.LoadRound(id, round) : std::nullopt);
+  std::vector<RawMessage> raw;
+  if (options_.keep_raw_messages) {
+    raw = std::move(state.pending[round]);
+    raw.push_back(std::move(event.raw));
+  }
+  state.pending.erase(round);
+  state.queries.erase(round);
+  FlushUnowned();  // what came before the round is stored before it
+  try {
+    const SessionStore::CommitSummary summary = store_.CommitRound(record, raw);
+    state.last_committed = std::max(state.last_committed, round);
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++(summary.round_inserted ? stats_.rounds_committed : stats_.rounds_duplicate);
+    stats_.messages_stored += summary.messages_inserted;
+  } catch (const StoreConflict& e) {
+    spdlog::error("recorder: {}", e.what());
+    { std::lock_guard<std::mutex> lock(mutex_); ++stats_.rounds_failed; }
+    for (RawMessage& r : raw) Keep(std::move(r), false, &state);  // the messages were real
+  } catch (const InvalidArgument& e) {
+    spdlog::error("recorder: round {} of {} not stored: {}", round, id, e.what());
+    { std::lock_guard<std::mutex> lock(mutex_); ++stats_.rounds_failed; }
+    for (RawMessage& r : raw) Keep(std::move(r), false, &state);
+  }
+  // Earlier rounds that never completed keep their messages, outside rounds.
+  while (!state.pending.empty() && state.pending.begin()->first < round) {
+    for (RawMessage& r : state.pending.begin()->second) Keep(std::move(r), false, &state);
+    state.pending.erase(state.pending.begin());
+  }
+  state.queries.erase(state.queries.begin(), state.queries.lower_bound(round));
+  FlushUnowned();
+}
+
+void Recorder::OnSessionEnd(Event& event) {
+  const auto& m = std::get<session_end_t>(event.decoded);
+  const std::string id = m.header.session_id;
+  EnsureSessionRow(id, m.header, "");
+  SessionState& state = State(id);
+  for (auto& [round, messages] : state.pending) {
+    for (RawMessage& r : messages) Keep(std::move(r), false, &state);
+  }
+  state.pending.clear();
+  Keep(std::move(event.raw), false, &state);
+  FlushUnowned();
+  store_.FinishSession(id,
+                       m.why == session_end_t::WHY_COMPLETED ? SessionStatus::kCompleted
+                                                             : SessionStatus::kAborted,
+                       m.header.utime, m.rounds_completed, m.detail);
+  sessions_.erase(id);  // late messages resume from the database
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++stats_.sessions_finished;
+}
+
+void Recorder::Keep(RawMessage raw, bool in_round, SessionState* state) {
+  if (!options_.keep_raw_messages) return;
+  if (in_round) {
+    state->pending[*raw.round].push_back(std::move(raw));
+  } else {
+    unowned_.push_back(std::move(raw));
+  }
+}
+
+void Recorder::FlushUnowned() {
+  if (unowned_.empty()) return;
+  try {
+    const SessionStore::CommitSummary summary = store_.AppendMessages(unowned_);
+    std::lock_guard<std::mutex> lock(mutex_);
+    stats_.messages_stored += summary.messages_inserted;
+  } catch (const std::exception& e) {
+    spdlog::error("recorder: {} messages not stored: {}", unowned_.size(), e.what());
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++stats_.store_errors;
+  }
+  unowned_.clear();
+}
+
+}  // namespace cred

@@ -1,0 +1,414 @@
+#include "services/recorder/recorder.h"
+
+#include <gtest/gtest.h>
+#include <stdlib.h>
+
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/check.h"
+#include "common/testing/temp_dir.h"
+#include "services/wire/channels.h"
+
+namespace cred {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A fresh directory per test, removed afterwards.
+class TempDir : public testing::TempDir {
+ public:
+  TempDir() : testing::TempDir("cred_recorder_test") {}
+};
+
+// Publishes what the pipeline would for one session.
+class Pipeline {
+ public:
+  Pipeline(Transport& transport, std::string session_id)
+      : transport_(transport), session_id_(std::move(session_id)), stamper_("test-pipeline") {}
+
+  void Start() {
+    session_start_t m{};
+    m.header = stamper_.Make(session_id_, 0);
+    m.domain = "navigation";
+    m.method = "CRED";
+    m.seed = 42;
+    m.config_json = R"({"rounds": 3})";
+    m.num_rounds = 3;
+    m.num_features = 3;
+    m.feature_names = {"length", "grass", "asphalt"};
+    m.theta_dim = 2;
+    m.has_true_w = true;
+    m.true_w = {-0.6, -0.3, -0.742};
+    transport_.Publish(channels::kSessionStart, m);
+  }
+
+  // Everything of one round except the ROUND itself.
+  void RoundTraffic(int round) {
+    belief_t belief{};
+    belief.header = stamper_.Make(session_id_, round);
+    belief.num_samples = 2;
+    belief.dim = 3;
+    belief.samples = {{0.1f, 0.2f, 0.3f}, {0.3f, 0.2f, 0.1f}};
+    belief.mean = {0.2, 0.2, 0.2};
+    belief.acceptance_rate = 0.25;
+    transport_.Publish(channels::kBelief, belief);
+
+    plan_request_t request{};
+    request.header = stamper_.Make(session_id_, round);
+    request.request_id = round;
+    request.worker_id = "w1";
+    request.domain = "navigation";
+    request.kind = plan_request_t::KIND_OPTIMAL;
+    request.theta_dim = 2;
+    request.theta = Theta(round);
+    request.num_weights = 1;
+    request.dim = 3;
+    request.weights = {{0.1, 0.2, 0.3}};
+    transport_.Publish(channels::kPlanRequest, request);
+
+    plan_result_t result{};
+    result.header = stamper_.Make(session_id_, round);
+    result.request_id = round;
+    result.worker_id = "w1";
+    result.num_trajectories = 2;
+    result.trajectories = {ToMessage(A(round)), ToMessage(B(round))};
+    transport_.Publish(channels::kPlanResult, result);
+
+    query_t query{};
+    query.header = stamper_.Make(session_id_, round);
+    query.method = "CRED";
+    query.theta_dim = 2;
+    query.theta = Theta(round);
+    query.a = ToMessage(A(round));
+    query.b = ToMessage(B(round));
+    query.info_gain = 0.4;
+    transport_.Publish(channels::kQuery, query);
+
+    preference_t preference{};
+    preference.header = stamper_.Make(session_id_, round);
+    preference.answer = Answer(round);
+    preference.source = "simulated";
+    transport_.Publish(channels::kPreference, preference);
+  }
+
+  round_t RoundMessage(int round) {
+    round_t m{};
+    m.header = stamper_.Make(session_id_, round);
+    m.method = "CRED";
+    m.theta_dim = 2;
+    m.theta = Theta(round);
+    m.num_features = 3;
+    m.features_a = ToStdVector(A(round).features);
+    m.features_b = ToStdVector(B(round).features);
+    m.info_gain = 0.4;
+    m.answer = Answer(round);
+    m.belief_mean = {0.1 * round, 0.2, 0.3};
+    m.has_accuracy = true;
+    m.accuracy = 0.5 + 0.1 * round;
+    m.wall_ms = 1000;
+    m.generation_ms = 400;
+    m.environments_evaluated = 30;
+    return m;
+  }
+
+  void Round(int round) { transport_.Publish(channels::kRound, RoundMessage(round)); }
+
+  void End(int rounds) {
+    session_end_t m{};
+    m.header = stamper_.Make(session_id_, rounds - 1);
+    m.why = session_end_t::WHY_COMPLETED;
+    m.rounds_completed = rounds;
+    transport_.Publish(channels::kSessionEnd, m);
+  }
+
+  void Heartbeat() {
+    heartbeat_t m{};
+    m.header = stamper_.Make("", 0);
+    m.worker_id = "w1";
+    m.domain = "navigation";
+    m.state = heartbeat_t::STATE_IDLE;
+    transport_.Publish(channels::kHeartbeat, m);
+  }
+
+  static std::vector<double> Theta(int round) { return {0.1 * round, 0.5}; }
+  static int8_t Answer(int round) { return round % 2 == 0 ? 1 : -1; }
+  static Trajectory A(int round) {
+    return Trajectory{Eigen::Vector3d(1.0 + round, 0.0, 0.5), {{0, 0}, {1.5, 2.25}, {3, round}},
+                      {100, 101, 102}, true, ""};
+  }
+  static Trajectory B(int round) {
+    return Trajectory{Eigen::Vector3d(2.0 + round, 1.0, 0.0), {{0, 0}, {-1, 4}}, {100, 200},
+                      true, ""};
+  }
+
+ private:
+  Transport& transport_;
+  std::string session_id_;
+  HeaderStamper stamper_;
+};
+
+class RecorderTest : public ::testing::Test {
+ protected:
+  Recorder::Options RecorderOptions() const {
+    Recorder::Options o;
+    o.db_path = db_;
+    return o;
+  }
+
+  // Dispatches everything published, then waits for the recorder's writer.
+  void Pump(Recorder& recorder) {
+    while (transport_.HandleOnce(0)) {
+    }
+    recorder.Flush();
+  }
+
+  std::map<int, std::vector<std::string>> ChannelsByRound(const std::string& session) const {
+    std::map<int, std::vector<std::string>> by_round;
+    for (const RawMessage& m : SessionStore::Open(db_).LoadMessages(session)) {
+      by_round[m.round ? *m.round : -1].push_back(m.channel);
+    }
+    return by_round;
+  }
+
+  TempDir dir_;
+  const std::string db_ = dir_.File("recorder.db");
+  LcmTransport transport_{"memq://"};
+  Pipeline pipeline_{transport_, "s1"};
+};
+
+TEST_F(RecorderTest, WaitForCommitsReturnsOnceTheSessionIsStoredAndTimesOutOtherwise) {
+  Recorder recorder(transport_, RecorderOptions());
+  transport_.Start();
+  EXPECT_FALSE(recorder.WaitForCommits(1, 0, 50));  // nothing was published
+  pipeline_.Start();
+  for (int r = 0; r < 3; ++r) {
+    pipeline_.RoundTraffic(r);
+    pipeline_.Round(r);
+  }
+  pipeline_.End(3);
+  EXPECT_TRUE(recorder.WaitForCommits(1, 3, 30000));
+  EXPECT_EQ(SessionStore::Open(db_).LoadRounds("s1").size(), 3u);
+  EXPECT_EQ(SessionStore::Open(db_).LoadSession("s1")->status, SessionStatus::kCompleted);
+  EXPECT_FALSE(recorder.WaitForCommits(2, 3, 50));  // a second session never ends
+  transport_.Stop();
+}
+
+TEST_F(RecorderTest, RecordsACompleteSessionFromTheDispatchThread) {
+  {
+    Recorder recorder(transport_, RecorderOptions());
+    transport_.Start();
+    pipeline_.Start();
+    pipeline_.Heartbeat();
+    for (int r = 0; r < 3; ++r) {
+      pipeline_.RoundTraffic(r);
+      pipeline_.Round(r);
+    }
+    pipeline_.End(3);
+    constexpr int kMessages = 1 + 1 + 3 * 6 + 1;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (recorder.stats().messages_received < kMessages &&
+           std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    transport_.Stop();
+    recorder.Flush();
+    const Recorder::Stats stats = recorder.stats();
+    EXPECT_EQ(stats.messages_received, kMessages);
+    EXPECT_EQ(stats.messages_rejected, 0);
+    EXPECT_EQ(stats.rounds_committed, 3);
+    EXPECT_EQ(stats.sessions_started, 1);
+    EXPECT_EQ(stats.sessions_finished, 1);
+    EXPECT_EQ(stats.messages_stored, kMessages);
+    EXPECT_EQ(stats.store_errors, 0);
+  }
+
+  SessionStore store = SessionStore::Open(db_);
+  const auto session = store.LoadSession("s1");
+  ASSERT_TRUE(session);
+  EXPECT_FALSE(session->placeholder);
+  EXPECT_EQ(session->domain, "navigation");
+  EXPECT_EQ(session->seed, 42u);
+  EXPECT_EQ(session->feature_names, (std::vector<std::string>{"length", "grass", "asphalt"}));
+  ASSERT_TRUE(session->true_w);
+  EXPECT_DOUBLE_EQ((*session->true_w)[2], -0.742);
+  EXPECT_EQ(session->status, SessionStatus::kCompleted);
+  EXPECT_EQ(session->rounds_completed, 3);
+
+  const auto rounds = store.LoadRounds("s1");
+  ASSERT_EQ(rounds.size(), 3u);
+  for (int r = 0; r < 3; ++r) {
+    SCOPED_TRACE(r);
+    EXPECT_EQ(rounds[r].round, r);
+    EXPECT_EQ(rounds[r].answer, Pipeline::Answer(r));
+    EXPECT_EQ(rounds[r].a.features, Pipeline::A(r).features);
+    EXPECT_EQ(rounds[r].a.path, Pipeline::A(r).path);  // from the round's QUERY
+    EXPECT_EQ(rounds[r].b.states, Pipeline::B(r).states);
+    EXPECT_EQ(rounds[r].theta, Eigen::Vector2d(0.1 * r, 0.5));
+    ASSERT_TRUE(rounds[r].accuracy);
+    EXPECT_DOUBLE_EQ(*rounds[r].accuracy, 0.5 + 0.1 * r);
+    EXPECT_EQ(rounds[r].environments_evaluated, 30);
+  }
+  // Each round's six messages are filed under it, in arrival order.
+  const auto by_round = ChannelsByRound("s1");
+  for (int r = 0; r < 3; ++r) {
+    std::vector<std::string> expected = {channels::kBelief, channels::kPlanRequest,
+                                         channels::kPlanResult, channels::kQuery,
+                                         channels::kPreference, channels::kRound};
+    if (r == 0) expected.insert(expected.begin(), channels::kSessionStart);
+    if (r == 2) expected.push_back(channels::kSessionEnd);
+    EXPECT_EQ(by_round.at(r), expected) << "round " << r;
+  }
+  const auto heartbeats = store.LoadMessages("");
+  ASSERT_EQ(heartbeats.size(), 1u);
+  EXPECT_EQ(heartbeats[0].channel, channels::kHeartbeat);
+}
+
+TEST_F(RecorderTest, MalformedAndInvalidMessagesAreRejectedAndRecordingGoesOn) {
+  Recorder recorder(transport_, RecorderOptions());
+  pipeline_.Start();
+  const char garbage[] = "definitely not an LCM message";
+  transport_.Publish(channels::kRound, garbage, sizeof(garbage));
+  round_t invalid = pipeline_.RoundMessage(0);
+  invalid.answer = 0;
+  transport_.Publish(channels::kRound, invalid);
+  round_t nan = pipeline_.RoundMessage(0);
+  nan.belief_mean[1] = std::numeric_limits<double>::quiet_NaN();
+  transport_.Publish(channels::kRound, nan);
+  pipeline_.RoundTraffic(0);
+  pipeline_.Round(0);
+  Pump(recorder);
+  const Recorder::Stats stats = recorder.stats();
+  EXPECT_EQ(stats.messages_rejected, 3);
+  EXPECT_EQ(stats.rounds_committed, 1);
+  const auto rounds = SessionStore::Open(db_).LoadRounds("s1");
+  ASSERT_EQ(rounds.size(), 1u);
+  EXPECT_EQ(rounds[0].answer, 1);
+}
+
+TEST_F(RecorderTest, SessionFilterIgnoresOtherSessions) {
+  Recorder::Options options = RecorderOptions();
+  options.session_id = "s1";
+  Recorder recorder(transport_, options);
+  Pipeline other(transport_, "s2");
+  other.Start();
+  other.RoundTraffic(0);
+  other.Round(0);
+  pipeline_.Start();
+  Pump(recorder);
+  EXPECT_EQ(recorder.stats().messages_foreign, 7);
+  SessionStore store = SessionStore::Open(db_);
+  EXPECT_FALSE(store.LoadSession("s2"));
+  EXPECT_TRUE(store.LoadSession("s1"));
+  EXPECT_TRUE(store.LoadMessages("s2").empty());
+}
+
+TEST_F(RecorderTest, ResumesOnAnExistingDatabase) {
+  const round_t round1 = pipeline_.RoundMessage(1);
+  {
+    Recorder first(transport_, RecorderOptions());
+    pipeline_.Start();
+    pipeline_.RoundTraffic(0);
+    pipeline_.Round(0);
+    pipeline_.RoundTraffic(1);
+    transport_.Publish(channels::kRound, round1);
+    Pump(first);
+  }
+  Recorder second(transport_, RecorderOptions());
+  // Round 1 is delivered again (without its QUERY, which the second recorder
+  // never heard), then the session goes on.
+  transport_.Publish(channels::kRound, round1);
+  pipeline_.RoundTraffic(2);
+  pipeline_.Round(2);
+  Pump(second);
+  const Recorder::Stats stats = second.stats();
+  EXPECT_EQ(stats.rounds_duplicate, 1);
+  EXPECT_EQ(stats.rounds_committed, 1);
+  EXPECT_EQ(stats.rounds_failed, 0);
+  const auto rounds = SessionStore::Open(db_).LoadRounds("s1");
+  ASSERT_EQ(rounds.size(), 3u);
+  EXPECT_EQ(rounds[1].a.path, Pipeline::A(1).path);  // kept from the first recording
+  EXPECT_EQ(rounds[2].a.path, Pipeline::A(2).path);
+}
+
+TEST_F(RecorderTest, RecorderThatMissedSessionStartUsesAPlaceholder) {
+  Recorder recorder(transport_, RecorderOptions());
+  pipeline_.RoundTraffic(4);
+  pipeline_.Round(4);
+  Pump(recorder);
+  {
+    SessionStore store = SessionStore::Open(db_);
+    const auto session = store.LoadSession("s1");
+    ASSERT_TRUE(session);
+    EXPECT_TRUE(session->placeholder);
+    EXPECT_EQ(session->method, "CRED");
+    ASSERT_EQ(store.LoadRounds("s1").size(), 1u);
+    EXPECT_EQ(store.LoadRounds("s1")[0].round, 4);
+  }
+  pipeline_.Start();  // heard again, e.g. re-published
+  Pump(recorder);
+  const auto session = SessionStore::Open(db_).LoadSession("s1");
+  EXPECT_FALSE(session->placeholder);
+  EXPECT_EQ(session->domain, "navigation");
+  EXPECT_EQ(session->feature_names.size(), 3u);
+}
+
+TEST_F(RecorderTest, ConflictingRoundIsLoggedAndItsBytesKept) {
+  Recorder recorder(transport_, RecorderOptions());
+  pipeline_.Start();
+  pipeline_.RoundTraffic(0);
+  pipeline_.Round(0);
+  round_t conflicting = pipeline_.RoundMessage(0);
+  conflicting.answer = -1;
+  transport_.Publish(channels::kRound, conflicting);
+  pipeline_.RoundTraffic(1);
+  pipeline_.Round(1);
+  Pump(recorder);
+  const Recorder::Stats stats = recorder.stats();
+  EXPECT_EQ(stats.rounds_failed, 1);
+  EXPECT_EQ(stats.rounds_committed, 2);
+  SessionStore store = SessionStore::Open(db_);
+  EXPECT_EQ(store.LoadRound("s1", 0)->answer, 1);
+  const auto by_round = ChannelsByRound("s1");
+  EXPECT_EQ(std::count(by_round.at(0).begin(), by_round.at(0).end(), channels::kRound), 2);
+}
+
+TEST_F(RecorderTest, WithoutRawMessagesOnlyRoundsAreStored) {
+  Recorder::Options options = RecorderOptions();
+  options.keep_raw_messages = false;
+  Recorder recorder(transport_, options);
+  pipeline_.Start();
+  pipeline_.RoundTraffic(0);
+  pipeline_.Round(0);
+  Pump(recorder);
+  SessionStore store = SessionStore::Open(db_);
+  EXPECT_EQ(store.LoadRounds("s1").size(), 1u);
+  EXPECT_TRUE(store.LoadMessages("s1").empty());
+}
+
+TEST_F(RecorderTest, MessagesOfAnUnfinishedRoundAreWrittenOnDestruction) {
+  {
+    Recorder recorder(transport_, RecorderOptions());
+    pipeline_.Start();
+    pipeline_.RoundTraffic(0);  // the session dies before its ROUND
+    Pump(recorder);
+    EXPECT_EQ(ChannelsByRound("s1")[0].size(), 1u);  // only SESSION_START so far
+  }
+  EXPECT_EQ(ChannelsByRound("s1")[0].size(), 6u);
+  EXPECT_TRUE(SessionStore::Open(db_).LoadRounds("s1").empty());
+}
+
+TEST_F(RecorderTest, BadDatabasePathIsAClearError) {
+  Recorder::Options options = RecorderOptions();
+  options.db_path = dir_.File("missing/dir/x.db");
+  EXPECT_THROW(Recorder(transport_, options), StoreError);
+  options.db_path.clear();
+  EXPECT_THROW(Recorder(transport_, options), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace cred

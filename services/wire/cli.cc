@@ -1,0 +1,159 @@
+#include "services/wire/cli.h"
+
+#include <chrono>
+#include <ctime>
+
+#include "common/check.h"
+#include "common/domain.h"
+#include "domains/registry.h"
+
+namespace cred {
+namespace {
+
+nlohmann::json ParseNode(const std::string& text, const char* flag) {
+  const auto comma = text.find(',');
+  try {
+    if (comma == std::string::npos) {
+      size_t used = 0;
+      const long long id = std::stoll(text, &used);
+      if (used == text.size()) return id;
+    } else {
+      size_t used_lat = 0, used_lon = 0;
+      const double lat = std::stod(text.substr(0, comma), &used_lat);
+      const double lon = std::stod(text.substr(comma + 1), &used_lon);
+      if (used_lat == comma && used_lon == text.size() - comma - 1) return {lat, lon};
+    }
+  } catch (const std::exception&) {
+  }
+  CRED_CHECK_ARG(false, flag << " must be an OSM node id or \"lat,lon\", got \"" << text << "\"");
+  return {};
+}
+
+std::string DomainNamesText() {
+  std::string names;
+  for (const auto& n : DomainNames()) names += (names.empty() ? "" : ", ") + n;
+  return names;
+}
+
+}  // namespace
+
+void AddDomainFlags(CLI::App& app, DomainFlags* f) {
+  app.add_option("--domain", f->domain, "Domain: " + DomainNamesText())->capture_default_str();
+  app.add_option("--map", f->map, "navigation: OSM map (.osm, .osm.bz2, .osm.gz, .osm.pbf); "
+                                  "default: West-Oakland.osm.bz2 from python-osmnx-doc");
+  app.add_option("--start", f->start, "navigation: start, OSM node id or lat,lon");
+  app.add_option("--goal", f->goal, "navigation: goal, OSM node id or lat,lon");
+  app.add_option("--terrain-set", f->terrain_set,
+                 "navigation: terrain types, 'default' (paved, grass, asphalt, concrete as "
+                 "features; brick on the map, its distance implied by the length) or 'full' "
+                 "(brick a feature too)");
+  app.add_option("--segments", f->segments,
+                 "navigation: stretches of the shortest path that θ re-surfaces (default 6)");
+  app.add_option("--domain-config", f->config_json,
+                 "The domain as JSON (domains/registry.h); overrides the domain flags");
+}
+
+nlohmann::json DomainConfigFromFlags(const DomainFlags& f) {
+  if (!f.config_json.empty()) {
+    nlohmann::json config;
+    try {
+      config = nlohmann::json::parse(f.config_json);
+    } catch (const nlohmann::json::exception& e) {
+      CRED_CHECK_ARG(false, "--domain-config is not valid JSON: " << e.what());
+    }
+    CRED_CHECK_ARG(config.is_object() && config.contains("name") && config["name"].is_string(),
+                   "--domain-config must be a JSON object with a string \"name\" (the domain: "
+                       << DomainNamesText() << "), got " << config.dump());
+    return config;
+  }
+  nlohmann::json config = {{"name", f.domain}};
+  if (f.domain == "navigation") {
+    if (!f.map.empty()) config["map"] = f.map;
+    if (!f.start.empty()) config["start"] = ParseNode(f.start, "--start");
+    if (!f.goal.empty()) config["goal"] = ParseNode(f.goal, "--goal");
+    if (!f.terrain_set.empty()) config["terrain_set"] = f.terrain_set;
+    if (f.segments > 0) config["segments"] = f.segments;
+  } else {
+    CRED_CHECK_ARG(f.map.empty() && f.start.empty() && f.goal.empty() && f.terrain_set.empty() &&
+                       f.segments == 0,
+                   "--map, --start, --goal, --terrain-set and --segments are navigation flags");
+  }
+  return config;
+}
+
+void AddTransportFlags(CLI::App& app, TransportFlags* f, const std::string& default_help) {
+  app.add_option("--lcm-url", f->url, "LCM provider URL (" + default_help + ")");
+}
+
+void AddSessionFlags(CLI::App& app, SessionFlags* f) {
+  app.add_option("--method", f->method,
+                 "Query method: CRED, CR, CR-DR, RR, RR-DR, MBP, MBP-ED, MBP-DR")
+      ->capture_default_str();
+  app.add_option("--rounds", f->rounds, "Query rounds")->capture_default_str()->check(
+      CLI::Range(1, 10000));
+  app.add_option("--seed", f->seed, "Session seed (the whole session is reproducible from it)")
+      ->capture_default_str();
+  app.add_option("--user", f->user,
+                 "Who answers: default (user-study where the domain has one, else kmeans:0), "
+                 "user-study (simulated, the paper's user-study ground truth), "
+                 "kmeans:<0..9> (simulated, one of the 10 K-means ground truths) or terminal "
+                 "(you, at this terminal)")
+      ->capture_default_str();
+  app.add_option("--user-beta", f->user_beta,
+                 "Simulated user's rationality β: 0 answers noiselessly, β > 0 Boltzmann")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--session-id", f->session_id,
+                 "Session id (default: <domain>-<method>-s<seed>-<UTC time>)");
+  app.add_option("--samples", f->samples, "Belief samples S (default 1000)")
+      ->check(CLI::Range(2, 20000));
+  app.add_option("--diverse", f->diverse, "Diverse weights M planned per environment (default 10)")
+      ->check(CLI::Range(2, 512));
+  app.add_option("--beta", f->beta,
+                 "Rationality β of the Boltzmann likelihood the belief and the information gain "
+                 "assume (default 1)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--evaluations", f->evaluations,
+                 "Environments evaluated per round by BO / randomisation (default 30)")
+      ->check(CLI::Range(1, 1000));
+}
+
+SessionConfig SessionConfigFromFlags(const SessionFlags& f, const nlohmann::json& domain_config,
+                                     const Domain& domain) {
+  SessionConfig c;
+  c.domain = domain_config;
+  c.rounds = f.rounds;
+  c.seed = f.seed;
+  c.generator.method = ParseMethod(f.method);
+  c.generator.seed = f.seed;
+  if (f.diverse > 0) {
+    c.generator.num_diverse_weights = f.diverse;
+    c.generator.num_candidate_weights = std::max(c.generator.num_candidate_weights, f.diverse);
+  }
+  if (f.evaluations > 0) c.generator.environment_evaluations = f.evaluations;
+  if (f.samples > 0) c.belief.num_samples = f.samples;
+  if (f.beta > 0) c.belief.beta = f.beta;
+  c.generator.beta = c.belief.beta;
+  if (f.user == "terminal") {
+    c.user.kind = UserConfig::Kind::kTerminal;
+    c.user.preset = "terminal";
+  } else {
+    c.user.preset = f.user;
+    c.user.beta = f.user_beta;
+    c.user.seed = f.seed;
+  }
+  ResolveUserWeights(domain, &c.user);
+  if (f.session_id.empty()) {
+    const std::time_t now = std::time(nullptr);
+    char stamp[32];
+    std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", std::gmtime(&now));
+    c.session_id = domain.name() + "-" + MethodName(c.generator.method) + "-s" +
+                   std::to_string(f.seed) + "-" + stamp;
+  } else {
+    c.session_id = f.session_id;
+  }
+  c.Validate();
+  return c;
+}
+
+}  // namespace cred

@@ -1,0 +1,69 @@
+#include "services/wire/cli.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "common/check.h"
+
+namespace cred {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string ErrorOf(const DomainFlags& flags) {
+  try {
+    DomainConfigFromFlags(flags);
+  } catch (const InvalidArgument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(DomainConfigFromFlags, NavigationFlagsBecomeTheRegistrysKeys) {
+  DomainFlags flags;
+  flags.start = "429454715";
+  flags.goal = "37.81,-122.29";
+  flags.segments = 4;
+  const nlohmann::json config = DomainConfigFromFlags(flags);
+  EXPECT_EQ(config.at("name"), "navigation");
+  EXPECT_EQ(config.at("start"), 429454715);
+  EXPECT_EQ(config.at("goal"), nlohmann::json({37.81, -122.29}));
+  EXPECT_EQ(config.at("segments"), 4);
+}
+
+TEST(DomainConfigFromFlags, DomainConfigOverridesTheFlags) {
+  DomainFlags flags;
+  flags.config_json = R"({"name": "navigation", "length_unit_m": 2281.1})";
+  const nlohmann::json config = DomainConfigFromFlags(flags);
+  EXPECT_EQ(config.at("length_unit_m"), 2281.1);
+}
+
+// A config that names no domain, or is not JSON, is refused with the flag's
+// name, not with a JSON library's type error.
+TEST(DomainConfigFromFlags, RejectsAConfigWithoutAStringName) {
+  DomainFlags flags;
+  for (const char* bad : {R"({"domain": "navigation", "horizon": 8})", R"({"name": 3})", "[1, 2]",
+                          R"("navigation")"}) {
+    flags.config_json = bad;
+    const std::string error = ErrorOf(flags);
+    EXPECT_THAT(error, HasSubstr("--domain-config must be a JSON object with a string \"name\"")) << bad;
+    EXPECT_THAT(error, HasSubstr("navigation, lunar-lander, tabletop")) << bad;
+  }
+  flags.config_json = "{name: navigation}";
+  EXPECT_THAT(ErrorOf(flags), HasSubstr("--domain-config is not valid JSON"));
+}
+
+TEST(DomainConfigFromFlags, RejectsNavigationFlagsForOtherDomains) {
+  DomainFlags flags;
+  flags.domain = "lunar-lander";
+  flags.map = "map.osm";
+  EXPECT_THAT(ErrorOf(flags), HasSubstr("are navigation flags"));
+  flags.map.clear();
+  flags.start = "not-a-node";
+  EXPECT_THAT(ErrorOf(flags), HasSubstr("navigation flags"));
+  flags.domain = "navigation";
+  EXPECT_THAT(ErrorOf(flags), HasSubstr("--start must be an OSM node id or \"lat,lon\""));
+}
+
+}  // namespace
+}  // namespace cred

@@ -1,0 +1,165 @@
+#include "services/wire/messages.h"
+
+#include <chrono>
+#include <utility>
+
+#include "common/check.h"
+
+namespace cred {
+
+namespace {
+
+// "" when count >= 0 and size == count, else the mismatch.
+template <class Array>
+std::string CountMismatch(const char* name, int64_t count, const Array& array) {
+  if (count < 0) return std::string(name) + ": negative count " + std::to_string(count);
+  if (static_cast<int64_t>(array.size()) != count) {
+    return std::string(name) + ": count " + std::to_string(count) + " but " +
+           std::to_string(array.size()) + " elements";
+  }
+  return "";
+}
+
+template <class Rows>
+std::string MatrixMismatch(const char* name, int64_t rows, int64_t cols, const Rows& matrix) {
+  std::string error = CountMismatch(name, rows, matrix);
+  if (!error.empty()) return error;
+  if (cols < 0) return std::string(name) + ": negative column count " + std::to_string(cols);
+  for (size_t i = 0; i < matrix.size(); ++i) {
+    if (static_cast<int64_t>(matrix[i].size()) != cols) {
+      return std::string(name) + ": row " + std::to_string(i) + " has " +
+             std::to_string(matrix[i].size()) + " elements, expected " + std::to_string(cols);
+    }
+  }
+  return "";
+}
+
+// The first non-empty reason, or "".
+std::string FirstError(std::initializer_list<std::string> errors) {
+  for (const std::string& error : errors) {
+    if (!error.empty()) return error;
+  }
+  return "";
+}
+
+std::string Prefixed(const std::string& prefix, const std::string& error) {
+  return error.empty() ? error : prefix + error;
+}
+
+}  // namespace
+
+int64_t NowUtime() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+HeaderStamper::HeaderStamper(std::string sender) : sender_(std::move(sender)) {
+  CRED_CHECK_ARG(!sender_.empty(), "a header's sender must not be empty");
+}
+
+header_t HeaderStamper::Make(const std::string& session_id, int32_t round) {
+  header_t header{};
+  header.session_id = session_id;
+  header.round = round;
+  header.seq = next_seq_.fetch_add(1);
+  header.utime = NowUtime();
+  header.sender = sender_;
+  return header;
+}
+
+std::string CheckShape(const header_t&) { return ""; }
+
+std::string CheckShape(const session_start_t& m) {
+  return FirstError({CountMismatch("feature_names", m.num_features, m.feature_names),
+                     CountMismatch("true_w", m.num_features, m.true_w),
+                     m.theta_dim < 0 ? "theta_dim: negative" : ""});
+}
+
+std::string CheckShape(const belief_t& m) {
+  return FirstError({MatrixMismatch("samples", m.num_samples, m.dim, m.samples),
+                     CountMismatch("mean", m.dim, m.mean)});
+}
+
+std::string CheckShape(const plan_request_t& m) {
+  return FirstError({CountMismatch("theta", m.theta_dim, m.theta),
+                     MatrixMismatch("weights", m.num_weights, m.dim, m.weights)});
+}
+
+std::string CheckShape(const trajectory_t& m) {
+  return FirstError({CountMismatch("features", m.num_features, m.features),
+                     CountMismatch("x", m.num_points, m.x), CountMismatch("y", m.num_points, m.y),
+                     CountMismatch("states", m.num_states, m.states)});
+}
+
+std::string CheckShape(const plan_result_t& m) {
+  std::string error = CountMismatch("trajectories", m.num_trajectories, m.trajectories);
+  for (size_t i = 0; error.empty() && i < m.trajectories.size(); ++i) {
+    error = Prefixed("trajectories[" + std::to_string(i) + "].", CheckShape(m.trajectories[i]));
+  }
+  return error;
+}
+
+std::string CheckShape(const query_t& m) {
+  return FirstError({CountMismatch("theta", m.theta_dim, m.theta), Prefixed("a.", CheckShape(m.a)),
+                     Prefixed("b.", CheckShape(m.b))});
+}
+
+std::string CheckShape(const preference_t&) { return ""; }
+std::string CheckShape(const heartbeat_t&) { return ""; }
+
+std::string CheckShape(const round_t& m) {
+  return FirstError({CountMismatch("theta", m.theta_dim, m.theta),
+                     CountMismatch("features_a", m.num_features, m.features_a),
+                     CountMismatch("features_b", m.num_features, m.features_b),
+                     CountMismatch("belief_mean", m.num_features, m.belief_mean)});
+}
+
+std::string CheckShape(const session_end_t&) { return ""; }
+
+int16_t MessageCount(size_t n, const char* what) {
+  CRED_CHECK_ARG(n <= static_cast<size_t>(kMaxMessageCount),
+                 what << ": " << n << " elements, a message carries at most " << kMaxMessageCount);
+  return static_cast<int16_t>(n);
+}
+
+std::vector<double> ToStdVector(const Eigen::VectorXd& v) {
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
+
+Eigen::VectorXd ToEigen(const std::vector<double>& v) {
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
+trajectory_t ToMessage(const Trajectory& t) {
+  trajectory_t m{};
+  m.num_features = MessageCount(static_cast<size_t>(t.features.size()), "trajectory features");
+  m.features = ToStdVector(t.features);
+  m.num_points = MessageCount(t.path.size(), "trajectory path");
+  m.x.reserve(t.path.size());
+  m.y.reserve(t.path.size());
+  for (const Eigen::Vector2d& p : t.path) {
+    m.x.push_back(static_cast<float>(p.x()));
+    m.y.push_back(static_cast<float>(p.y()));
+  }
+  m.num_states = MessageCount(t.states.size(), "trajectory states");
+  m.states = t.states;
+  m.reached_goal = t.reached_goal;
+  m.note = t.note;
+  return m;
+}
+
+Trajectory FromMessage(const trajectory_t& m) {
+  const std::string shape = CheckShape(m);
+  CRED_CHECK_ARG(shape.empty(), "inconsistent trajectory_t: " << shape);
+  Trajectory t;
+  t.features = ToEigen(m.features);
+  t.path.reserve(m.x.size());
+  for (size_t i = 0; i < m.x.size(); ++i) t.path.emplace_back(m.x[i], m.y[i]);
+  t.states = m.states;
+  t.reached_goal = m.reached_goal;
+  t.note = m.note;
+  return t;
+}
+
+}  // namespace cred

@@ -1,0 +1,41 @@
+#include "services/wire/service_runner.h"
+
+#include <spdlog/spdlog.h>
+
+#include <csignal>
+#include <cstdio>
+#include <semaphore.h>
+
+namespace cred {
+namespace {
+
+sem_t g_stop;  // posted from the signal handler (sem_post is async-signal-safe)
+
+void OnSignal(int) { sem_post(&g_stop); }
+
+}  // namespace
+
+void WaitForTerminationSignal() {
+  while (sem_wait(&g_stop) != 0) {
+  }
+}
+
+int RunService(const std::string& name, const std::function<void(Transport&)>& body,
+               const TransportFlags& flags) {
+  sem_init(&g_stop, 0, 0);
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  try {
+    LcmTransport transport(flags.url.empty() ? std::string(kDefaultUdpmUrl) : flags.url);
+    transport.Start();
+    body(transport);
+    transport.Stop();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: error: %s\n", name.c_str(), e.what());
+    return 1;
+  }
+  spdlog::info("{}: stopped", name);
+  return 0;
+}
+
+}  // namespace cred
