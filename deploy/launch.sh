@@ -11,7 +11,7 @@
 # the domain flags among them (--domain, --map, --start, --goal,
 # --terrain-set, --segments, --domain-config) go to the planner workers too.
 # Environment: CRED_BUILD_DIR (default build/). udpm needs a multicast route;
-# see README.md ("Multi-process sessions").
+# see docs/pipeline.md ("Multi-process sessions").
 set -euo pipefail
 
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -30,7 +30,7 @@ while [ $# -gt 0 ]; do
     --url) URL=${2:?}; shift 2 ;;
     --launch) launch_file=${2:?}; shift 2 ;;
     --logs) logs=${2:?}; shift 2 ;;
-    -h|--help) sed -n '2,16p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     --) shift; break ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac

@@ -34,7 +34,7 @@ if [ $# -gt 0 ]; then
   esac
 fi
 if [ "$mode" = test ] && [ $# -gt 0 ]; then
-  die "'test' takes no arguments (run one test by hand: see README.md)"
+  die "'test' takes no arguments (run one test by hand: see docs/testing.md)"
 fi
 
 install_packages() {
