@@ -72,7 +72,7 @@ Belief SessionRunner::SampleBelief(const std::vector<Preference>& answers) const
 
 std::vector<RoundRecord> SessionRunner::Run(
     const std::function<void(const RoundRecord&)>& on_round) {
-  // Like the preference collector: the user's stream starts fresh per session.
+  // Like the preference collector: answers depend on (user seed, round) only.
   SimulatedUser::Options user_options;
   user_options.w = config_.user.w;
   if (config_.user.beta > 0) {
@@ -90,7 +90,7 @@ std::vector<RoundRecord> SessionRunner::Run(
     const auto start = std::chrono::steady_clock::now();
     backend_.BeginRound(config_.session_id, round);
     const Query query = generator.Generate(AsTransmitted(belief), round);
-    const Answer answer = user.Choose(query.a.features, query.b.features);
+    const Answer answer = user.Choose(round, query.a.features, query.b.features);
     answers.push_back({query.a.features, query.b.features, answer});
     belief = SampleBelief(answers);
 

@@ -136,9 +136,9 @@ class Transaction {
   bool committed_ = false;
 };
 
-constexpr const char* kSchema = R"sql(
-CREATE TABLE IF NOT EXISTS schema_version (version INTEGER NOT NULL);
-CREATE TABLE IF NOT EXISTS sessions (
+// The sessions table's columns (schema version 2: 'interrupted' and
+// 'incomplete' joined the statuses).
+constexpr const char* kSessionsColumns = R"sql( (
   id TEXT PRIMARY KEY,
   placeholder INTEGER NOT NULL CHECK (placeholder IN (0, 1)),
   domain TEXT NOT NULL,
@@ -151,10 +151,17 @@ CREATE TABLE IF NOT EXISTS sessions (
   true_w TEXT,
   started_utime INTEGER NOT NULL,
   finished_utime INTEGER,
-  status TEXT NOT NULL CHECK (status IN ('running', 'completed', 'aborted')),
+  status TEXT NOT NULL CHECK (status IN ('running', 'completed', 'aborted', 'interrupted',
+                                         'incomplete')),
   rounds_completed INTEGER,
   end_detail TEXT NOT NULL DEFAULT ''
-);
+);)sql";
+
+constexpr const char* kSchemaHead = R"sql(
+CREATE TABLE IF NOT EXISTS schema_version (version INTEGER NOT NULL);
+CREATE TABLE IF NOT EXISTS sessions)sql";
+
+constexpr const char* kSchemaTail = R"sql(
 CREATE TABLE IF NOT EXISTS rounds (
   session_id TEXT NOT NULL REFERENCES sessions(id),
   round INTEGER NOT NULL CHECK (round >= 0),
@@ -220,7 +227,8 @@ json TrajectoryJson(const Trajectory& t) {
 
 SessionStatus ParseStatus(const std::string& text) {
   for (SessionStatus s :
-       {SessionStatus::kRunning, SessionStatus::kCompleted, SessionStatus::kAborted}) {
+       {SessionStatus::kRunning, SessionStatus::kCompleted, SessionStatus::kAborted,
+        SessionStatus::kInterrupted, SessionStatus::kIncomplete}) {
     if (SessionStatusName(s) == text) return s;
   }
   throw StoreError("unknown session status '" + text + "' in the database");
@@ -450,6 +458,30 @@ int64_t Digest(const std::vector<uint8_t>& bytes) {
 
 Value NullableText(const std::string& s) { return s.empty() ? Value(std::monostate()) : Value(s); }
 
+// Version 1 allowed only running, completed and aborted. SQLite cannot alter a
+// CHECK constraint, so the sessions table is copied into one with the new
+// constraint, with foreign keys off (the caller has not turned them on yet),
+// so rounds keep referring to "sessions".
+void MigrateFromVersion1(sqlite3* db, const std::string& path) {
+  {
+    Statement table(db, path,
+                    "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = "
+                    "'schema_version'");
+    if (!table.Step() || table.Int(0) == 0) return;  // a new database
+  }
+  {
+    Statement version(db, path, "SELECT version FROM schema_version");
+    if (!version.Step() || version.Int(0) != 1) return;
+  }
+  Transaction transaction(db, path);
+  Exec(db, path, (std::string("CREATE TABLE sessions_v2") + kSessionsColumns).c_str());
+  Exec(db, path, "INSERT INTO sessions_v2 SELECT * FROM sessions");
+  Exec(db, path, "DROP TABLE sessions");
+  Exec(db, path, "ALTER TABLE sessions_v2 RENAME TO sessions");
+  Exec(db, path, "UPDATE schema_version SET version = 2");
+  transaction.Commit();
+}
+
 }  // namespace
 
 std::string SessionStatusName(SessionStatus status) {
@@ -457,6 +489,8 @@ std::string SessionStatusName(SessionStatus status) {
     case SessionStatus::kRunning: return "running";
     case SessionStatus::kCompleted: return "completed";
     case SessionStatus::kAborted: return "aborted";
+    case SessionStatus::kInterrupted: return "interrupted";
+    case SessionStatus::kIncomplete: return "incomplete";
   }
   return "unknown";
 }
@@ -519,9 +553,10 @@ SessionStore SessionStore::Open(const std::string& path, Options options) {
     // FULL: the WAL is synced at every commit, so a committed round survives a
     // power cut too; one fsync per round is nothing next to a round's seconds.
     Exec(db, store.path_, "PRAGMA synchronous=FULL");
+    MigrateFromVersion1(db, store.path_);
     Exec(db, store.path_, "PRAGMA foreign_keys=ON");
     Transaction transaction(db, store.path_);
-    Exec(db, store.path_, kSchema);
+    Exec(db, store.path_, (std::string(kSchemaHead) + kSessionsColumns + kSchemaTail).c_str());
     Statement version(db, store.path_, "SELECT version FROM schema_version");
     if (!version.Step()) {
       Statement insert(db, store.path_, "INSERT INTO schema_version (version) VALUES (?)");
@@ -726,8 +761,8 @@ SessionStore::CommitSummary SessionStore::InsertMessages(const std::vector<RawMe
 void SessionStore::FinishSession(const std::string& session_id, SessionStatus status,
                                  int64_t finished_utime, int rounds_completed,
                                  const std::string& detail) {
-  CRED_CHECK_ARG(status == SessionStatus::kCompleted || status == SessionStatus::kAborted,
-                 "a session finishes completed or aborted, not " << SessionStatusName(status));
+  CRED_CHECK_ARG(status != SessionStatus::kRunning,
+                 "a session finishes completed, aborted, interrupted or incomplete, not running");
   CRED_CHECK_ARG(rounds_completed >= 0, "negative rounds_completed " << rounds_completed);
   CRED_CHECK_ARG(finished_utime >= 0, "negative finished_utime " << finished_utime);
   std::lock_guard<std::mutex> lock(*mutex_);
@@ -745,6 +780,23 @@ void SessionStore::FinishSession(const std::string& session_id, SessionStatus st
     throw StoreError("session store '" + path_ + "': cannot finish unknown session " + session_id);
   }
   transaction.Commit();
+}
+
+int64_t SessionStore::CountRounds(const std::string& session_id) const {
+  std::lock_guard<std::mutex> lock(*mutex_);
+  Statement count(db_, path_, "SELECT count(*) FROM rounds WHERE session_id = ?");
+  count.Bind(1, session_id);
+  return count.Step() ? count.Int(0) : 0;
+}
+
+bool SessionStore::ReopenSession(const std::string& session_id) {
+  std::lock_guard<std::mutex> lock(*mutex_);
+  Statement update(db_, path_,
+                   "UPDATE sessions SET status = 'running', finished_utime = NULL, "
+                   "rounds_completed = NULL, end_detail = '' WHERE id = ? AND status IN "
+                   "('interrupted', 'aborted')");
+  update.Bind(1, session_id).Step();
+  return sqlite3_changes(db_) > 0;
 }
 
 std::optional<SessionRecord> SessionStore::LoadSession(const std::string& session_id) const {

@@ -58,8 +58,12 @@ class StoreConflict : public StoreError {
   using StoreError::StoreError;
 };
 
-enum class SessionStatus { kRunning, kCompleted, kAborted };
-// "running", "completed", "aborted".
+// completed: every round 1..num_rounds is stored; incomplete: the designer
+// finished but rounds are missing (end_detail lists them); aborted: a service
+// failed or fell silent past the deadline; interrupted: stopped by a signal.
+// Interrupted and aborted sessions can be resumed (cred run --resume).
+enum class SessionStatus { kRunning, kCompleted, kAborted, kInterrupted, kIncomplete };
+// "running", "completed", "aborted", "interrupted", "incomplete".
 std::string SessionStatusName(SessionStatus status);
 
 struct SessionRecord {
@@ -111,7 +115,8 @@ struct RawMessage {
 
 class SessionStore {
  public:
-  static constexpr int kSchemaVersion = 1;
+  // Version 1 files are migrated on open.
+  static constexpr int kSchemaVersion = 2;
 
   struct Options {
     // How long a write waits for another connection's transaction.
@@ -158,9 +163,13 @@ class SessionStore {
   // commit, rounds that never completed) in one transaction.
   CommitSummary AppendMessages(const std::vector<RawMessage>& raw);
 
-  // Marks a stored session completed or aborted.
+  // Marks a stored session finished with `status` (not kRunning).
   void FinishSession(const std::string& session_id, SessionStatus status, int64_t finished_utime,
                      int rounds_completed, const std::string& detail);
+
+  // Marks an interrupted or aborted session running again (a resumed
+  // session); returns false, changing nothing, for any other status.
+  bool ReopenSession(const std::string& session_id);
 
   std::optional<SessionRecord> LoadSession(const std::string& session_id) const;
   // Every session, oldest first.
@@ -168,6 +177,8 @@ class SessionStore {
   // The session's rounds in round order.
   std::vector<RoundRecord> LoadRounds(const std::string& session_id) const;
   std::optional<RoundRecord> LoadRound(const std::string& session_id, int round) const;
+  // How many rounds of the session are stored.
+  int64_t CountRounds(const std::string& session_id) const;
   // The highest-numbered stored round: where a restarted service resumes.
   std::optional<RoundRecord> LastRound(const std::string& session_id) const;
   // The session's raw messages in the order they were received (utime; ties

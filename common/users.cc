@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "common/check.h"
+#include "common/seed.h"
 
 namespace cred {
 namespace {
@@ -145,10 +146,10 @@ SimulatedUser::SimulatedUser(Options options) : options_(std::move(options)) {
   CRED_CHECK_ARG(std::isfinite(options_.beta) && options_.beta > 0.0,
                  "beta must be finite and positive, got " << options_.beta);
   options_.w /= norm;
-  engine_.seed(options_.seed);
 }
 
-Answer SimulatedUser::Choose(const Eigen::VectorXd& phi_a, const Eigen::VectorXd& phi_b) {
+Answer SimulatedUser::Choose(int round, const Eigen::VectorXd& phi_a,
+                             const Eigen::VectorXd& phi_b) const {
   CRED_CHECK_ARG(phi_a.size() == options_.w.size() && phi_b.size() == options_.w.size(),
                  "features have dimensions " << phi_a.size() << " and " << phi_b.size()
                                              << ", the user's w " << options_.w.size());
@@ -157,7 +158,8 @@ Answer SimulatedUser::Choose(const Eigen::VectorXd& phi_a, const Eigen::VectorXd
   if (options_.rationality == Rationality::kNoiseless) {
     return margin >= 0.0 ? Answer::kA : Answer::kB;
   }
-  return Uniform(engine_) < Sigmoid(options_.beta * margin) ? Answer::kA : Answer::kB;
+  std::mt19937_64 engine(DeriveSeed(options_.seed, static_cast<uint64_t>(round)));
+  return Uniform(engine) < Sigmoid(options_.beta * margin) ? Answer::kA : Answer::kB;
 }
 
 Eigen::VectorXd UserStudyNavigationWeights() {

@@ -41,10 +41,12 @@ class SimulatedUser {
   // finite and positive.
   explicit SimulatedUser(Options options);
 
-  // The answer to "A or B?" for trajectories with features phi_a and phi_b.
-  // Boltzmann answers advance the user's seeded random stream. Throws on
-  // wrong dimensions or non-finite features.
-  Answer Choose(const Eigen::VectorXd& phi_a, const Eigen::VectorXd& phi_b);
+  // The answer to round `round`'s "A or B?" for trajectories with features
+  // phi_a and phi_b. A Boltzmann answer is drawn from a stream of its own,
+  // seeded from (seed, round): the same question in the same round gets the
+  // same answer, so a restarted collector answers as the one before it did.
+  // Throws on wrong dimensions or non-finite features.
+  Answer Choose(int round, const Eigen::VectorXd& phi_a, const Eigen::VectorXd& phi_b) const;
 
   // The unit-length weights the user answers with.
   const Eigen::VectorXd& w() const { return options_.w; }
@@ -52,7 +54,6 @@ class SimulatedUser {
 
  private:
   Options options_;
-  std::mt19937_64 engine_;  // Boltzmann draws
 };
 
 // The user-study weights of the paper, normalised to unit length.

@@ -75,12 +75,12 @@ TEST(SimulatedUserTest, NoiselessUserAlwaysFollowsTheSign) {
     const Eigen::VectorXd a = Eigen::VectorXd::NullaryExpr(3, [&] { return normal(engine); });
     const Eigen::VectorXd b = Eigen::VectorXd::NullaryExpr(3, [&] { return normal(engine); });
     const Answer expected = w.dot(a - b) > 0 ? Answer::kA : Answer::kB;
-    ASSERT_EQ(user.Choose(a, b), expected) << k;
+    ASSERT_EQ(user.Choose(k, a, b), expected) << k;
   }
   // Equal rewards: A, as documented.
   const Eigen::Vector3d a(1.0, 1.0, 5.0), b(1.0, 1.0, -5.0);
-  EXPECT_EQ(user.Choose(a, b), Answer::kA);
-  EXPECT_EQ(user.Choose(b, a), Answer::kA);
+  EXPECT_EQ(user.Choose(1, a, b), Answer::kA);
+  EXPECT_EQ(user.Choose(1, b, a), Answer::kA);
 }
 
 TEST(SimulatedUserTest, BoltzmannUserAgreesAtTheExpectedRate) {
@@ -94,24 +94,28 @@ TEST(SimulatedUserTest, BoltzmannUserAgreesAtTheExpectedRate) {
   const double expected = 1.0 / (1.0 + std::exp(-1.0));  // σ(β·0.5) ≈ 0.731
   const int n = 20000;
   int agree = 0;
-  for (int k = 0; k < n; ++k) agree += user.Choose(a, b) == Answer::kA;
+  for (int k = 0; k < n; ++k) agree += user.Choose(k, a, b) == Answer::kA;
   // 4 standard deviations of a binomial proportion: ≈ 0.0125.
   EXPECT_NEAR(static_cast<double>(agree) / n, expected,
               4.0 * std::sqrt(expected * (1.0 - expected) / n));
 
-  // Reproducible from the seed, and another seed answers differently.
-  SimulatedUser again(options);
+  // Reproducible from the seed and the round (a second user with the same
+  // seed, asked in another order, answers each round alike), and another
+  // seed answers differently.
   SimulatedUser twin(options);
   options.seed = 6;
   SimulatedUser other(options);
   int same = 0, differ = 0;
   for (int k = 0; k < 200; ++k) {
-    const Answer x = again.Choose(a, b);
-    same += x == twin.Choose(a, b);
-    differ += x != other.Choose(a, b);
+    const Answer x = user.Choose(k, a, b);
+    same += x == twin.Choose(k, a, b);
+    differ += x != other.Choose(k, a, b);
   }
   EXPECT_EQ(same, 200);
   EXPECT_GT(differ, 0);
+  int repeated = 0;
+  for (int k = 199; k >= 0; --k) repeated += twin.Choose(k, a, b) == user.Choose(k, a, b);
+  EXPECT_EQ(repeated, 200);
 }
 
 TEST(SimulatedUserTest, RejectsBadInput) {
@@ -124,8 +128,8 @@ TEST(SimulatedUserTest, RejectsBadInput) {
   options.beta = -1.0;
   EXPECT_THROW(SimulatedUser{options}, InvalidArgument);
   SimulatedUser user({Eigen::Vector2d(1.0, 0.0)});
-  EXPECT_THROW(user.Choose(Eigen::Vector3d::Ones(), Eigen::Vector2d::Ones()), InvalidArgument);
-  EXPECT_THROW(user.Choose(Eigen::Vector2d(std::numeric_limits<double>::infinity(), 0.0),
+  EXPECT_THROW(user.Choose(1, Eigen::Vector3d::Ones(), Eigen::Vector2d::Ones()), InvalidArgument);
+  EXPECT_THROW(user.Choose(1, Eigen::Vector2d(std::numeric_limits<double>::infinity(), 0.0),
                            Eigen::Vector2d::Ones()),
                InvalidArgument);
 }

@@ -30,3 +30,11 @@ add_test(NAME cred_launcher_test
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh
                  ${CMAKE_CURRENT_SOURCE_DIR}/launcher_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(cred_launcher_test PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+
+# The round protocol under datagram loss, SIGKILLed services and a new user's
+# mistakes, multi-process over udpm in a private network namespace, at the CI
+# size (one trial of each fault; tests/fault_injection.sh --trials N for more).
+add_test(NAME cred_fault_injection_test
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh
+                 ${CMAKE_CURRENT_SOURCE_DIR}/fault_injection.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(cred_fault_injection_test PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77)

@@ -38,7 +38,7 @@ class QueryGeneratorTest : public ::testing::Test {
       Preference p;
       p.phi_a = Eigen::VectorXd::NullaryExpr(d, [&] { return normal(rng); });
       p.phi_b = Eigen::VectorXd::NullaryExpr(d, [&] { return normal(rng); });
-      p.answer = simulated.Choose(p.phi_a, p.phi_b);
+      p.answer = simulated.Choose(i + 1, p.phi_a, p.phi_b);
       answers.push_back(p);
     }
     return BeliefSampler(options).Sample(d, answers);

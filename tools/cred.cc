@@ -5,15 +5,25 @@
 // (deploy/launch.sh starts them all).
 
 #include <CLI/CLI.hpp>
+#include <signal.h>
 #include <spdlog/spdlog.h>
 
+#include <atomic>
+#include <cerrno>
 #include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <optional>
 #include <iostream>
 #include <memory>
 #include <thread>
 #include <vector>
 
+#include "common/domain_fingerprint.h"
 #include "common/planning_backend.h"
+#include "common/session_store.h"
 #include "domains/registry.h"
 #include "services/belief_sampler/belief_sampler_service.h"
 #include "services/wire/cli.h"
@@ -55,19 +65,131 @@ struct RunFlags {
   int workers = 0;
   std::string planner = "workers";
   bool quiet = false;
+  double deadline_s = 60;
+  double answer_timeout_s = 0;
+  int retry_ms = 100;
+  bool no_recorder = false;
+  std::string resume;          // a session database to continue a session from
+  std::string resume_session;  // which of its sessions (default: the newest unfinished)
 };
 
-int Run(const RunFlags& flags) {
+// SIGINT and SIGTERM end the session as interrupted (resumable) instead of
+// killing the process: they are blocked in every thread and taken by one.
+class TerminationWatch {
+ public:
+  TerminationWatch() {
+    sigemptyset(&set_);
+    sigaddset(&set_, SIGINT);
+    sigaddset(&set_, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &set_, nullptr);
+  }
+  // Calls on_signal(name) from a thread of its own when a signal comes.
+  void Watch(std::function<void(const char*)> on_signal) {
+    thread_ = std::thread([this, on_signal = std::move(on_signal)] {
+      const timespec poll{0, 100 * 1000 * 1000};
+      while (!stop_.load()) {
+        const int sig = sigtimedwait(&set_, nullptr, &poll);
+        if (sig == SIGINT || sig == SIGTERM) {
+          signalled_ = sig;
+          on_signal(sig == SIGINT ? "SIGINT" : "SIGTERM");
+        }
+      }
+    });
+  }
+  // After Stop() no on_signal call runs or will run.
+  void Stop() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+  }
+  ~TerminationWatch() { Stop(); }
+  int signalled() const { return signalled_.load(); }
+
+ private:
+  sigset_t set_;
+  std::atomic<bool> stop_{false};
+  std::atomic<int> signalled_{0};
+  std::thread thread_;
+};
+
+// The rounds of a stored session as the designer reports them.
+std::vector<Designer::RoundReport> ReportsFromStore(const std::vector<RoundRecord>& rounds) {
+  std::vector<Designer::RoundReport> out;
+  for (const RoundRecord& r : rounds) {
+    Designer::RoundReport report;
+    report.round = r.round;
+    report.query.method = ParseMethod(r.method);
+    report.query.theta = r.theta;
+    report.query.a = r.a;
+    report.query.b = r.b;
+    report.query.info_gain = r.info_gain;
+    report.query.environments_evaluated = r.environments_evaluated;
+    report.query.generation_ms = r.generation_ms;
+    report.answer = r.answer;
+    report.belief_mean = r.belief_mean;
+    report.accuracy = r.accuracy;
+    report.wall_ms = r.wall_ms;
+    out.push_back(std::move(report));
+  }
+  return out;
+}
+
+// The session to resume from `db`: `session`, or the newest one not completed.
+SessionRecord SessionToResume(const SessionStore& store, const std::string& session) {
+  if (!session.empty()) {
+    const auto s = store.LoadSession(session);
+    CRED_CHECK_ARG(s.has_value(), "--resume: " << store.path() << " holds no session '" << session
+                                                 << "' (cred-replay --db FILE --list lists them)");
+    return *s;
+  }
+  const auto sessions = store.ListSessions();
+  for (auto it = sessions.rbegin(); it != sessions.rend(); ++it) {
+    if (it->status != SessionStatus::kCompleted && !it->placeholder) return *it;
+  }
+  CRED_CHECK_ARG(false, "--resume: " << store.path() << " holds no unfinished session");
+  return {};
+}
+
+int Run(const RunFlags& flags, TerminationWatch* termination_watch) {
   if (flags.quiet) spdlog::set_level(spdlog::level::warn);
   const bool in_process = flags.transport_kind == "memq";
   const bool local_planner = flags.planner == "local";
   CRED_CHECK_ARG(in_process || !local_planner,
                  "--planner local plans in this process and needs --transport memq");
-  const nlohmann::json domain_config = DomainConfigFromFlags(flags.domain);
+  CRED_CHECK_ARG(!flags.no_recorder || !in_process,
+                 "--no-recorder is for --transport udpm (in one process the recorder is built in)");
+  CRED_CHECK_ARG(flags.resume_session.empty() || !flags.resume.empty(),
+                 "--session names the session to resume and needs --resume");
+  // Resuming: the session's own config, and its rounds so far, from the database.
+  std::optional<SessionRecord> resumed;
+  std::vector<Designer::RoundReport> resumed_rounds;
+  std::string db = flags.db;
+  if (!flags.resume.empty()) {
+    CRED_CHECK_ARG(std::ifstream(flags.resume).good(),
+                   "--resume: cannot read the session database " << flags.resume);
+    const SessionStore store = SessionStore::Open(flags.resume);
+    resumed = SessionToResume(store, flags.resume_session);
+    CRED_CHECK_ARG(resumed->status != SessionStatus::kCompleted,
+                   "--resume: session '" << resumed->id << "' is already completed");
+    resumed_rounds = ReportsFromStore(store.LoadRounds(resumed->id));
+    for (size_t i = 0; i < resumed_rounds.size(); ++i) {
+      CRED_CHECK_ARG(resumed_rounds[i].round == static_cast<int>(i) + 1,
+                     "--resume: session '" << resumed->id << "' lacks round " << i + 1
+                                          << " (it holds round " << resumed_rounds[i].round
+                                          << "); it cannot be continued");
+    }
+    if (in_process) db = flags.resume;
+  }
+  const nlohmann::json domain_config =
+      resumed ? SessionConfig::FromJson(nlohmann::json::parse(resumed->config_json)).domain
+              : DomainConfigFromFlags(flags.domain);
   std::printf("Loading %s domain...\n", domain_config["name"].get<std::string>().c_str());
   std::fflush(stdout);
   const std::unique_ptr<Domain> domain = MakeDomain(domain_config);
-  const SessionConfig config = SessionConfigFromFlags(flags.session, domain_config, *domain);
+  const SessionConfig config =
+      resumed ? SessionConfig::FromJson(nlohmann::json::parse(resumed->config_json))
+              : SessionConfigFromFlags(flags.session, domain_config, *domain);
+  const std::string fingerprint = DomainFingerprint(*domain);
+  const int deadline_ms = static_cast<int>(flags.deadline_s * 1000);
   const std::string url =
       !flags.transport.url.empty() ? flags.transport.url : (in_process ? "memq://" : kDefaultUdpmUrl);
   CRED_CHECK_ARG(!in_process || url.rfind("memq://", 0) == 0,
@@ -86,7 +208,7 @@ int Run(const RunFlags& flags) {
   std::vector<std::unique_ptr<PlannerWorker>> planner_workers;
   if (in_process) {
     Recorder::Options recorder_options;
-    recorder_options.db_path = flags.db;
+    recorder_options.db_path = db;
     recorder = std::make_unique<Recorder>(transport, recorder_options);
     sampler = std::make_unique<BeliefSamplerService>(transport, BeliefSamplerService::Options());
     PreferenceCollector::Options collector_options;
@@ -97,11 +219,14 @@ int Run(const RunFlags& flags) {
     for (int i = 0; i < workers && !local_planner; ++i) {
       PlannerWorker::Options worker_options;
       worker_options.worker_id = "worker-" + std::to_string(i);
+      worker_options.fingerprint = fingerprint;
       planner_workers.push_back(std::make_unique<PlannerWorker>(transport, *domain, worker_options));
     }
   }
   RemotePlanningBackend::Options backend_options;
   backend_options.domain = domain->name();
+  backend_options.fingerprint = fingerprint;
+  if (deadline_ms > 0) backend_options.no_worker_timeout_ms = deadline_ms;
   RemotePlanningBackend remote(transport, backend_options);
   LocalPlanningBackend::Options local_options;
   local_options.num_threads = workers;
@@ -110,8 +235,19 @@ int Run(const RunFlags& flags) {
   PlanningBackend& backend = local ? static_cast<PlanningBackend&>(*local) : remote;
   Designer::Options designer_options;
   designer_options.config = config;
+  designer_options.fingerprint = fingerprint;
+  designer_options.deadline_ms = deadline_ms;
+  designer_options.answer_timeout_ms = static_cast<int>(flags.answer_timeout_s * 1000);
+  designer_options.retry_ms = flags.retry_ms;
+  designer_options.max_retry_ms = std::max(flags.retry_ms, 2000);
+  designer_options.require_recorder = !flags.no_recorder;
+  designer_options.resume = resumed_rounds;
   Designer designer(transport, *domain, backend, designer_options, PrintRound);
   transport.Start();
+  if (!resumed_rounds.empty()) {
+    std::printf("Resuming session %s after round %zu of %d\n", config.session_id.c_str(),
+                resumed_rounds.size(), config.rounds);
+  }
 
   std::printf("Session %s: %s on %s, %d rounds, user %s%s, %s\n", config.session_id.c_str(),
               MethodName(config.generator.method).c_str(), domain->name().c_str(), config.rounds,
@@ -125,18 +261,29 @@ int Run(const RunFlags& flags) {
   if (!in_process) {
     std::printf("Waiting for planner workers...\n");
     std::fflush(stdout);
-    if (!remote.WaitForWorkers(std::max(1, flags.workers), 30000)) {
-      std::fprintf(stderr, "cred run: no planner worker announced itself within 30 s on %s\n",
-                   url.c_str());
+    const int wait_ms = deadline_ms > 0 ? deadline_ms : 30000;
+    if (!remote.WaitForWorkers(std::max(1, flags.workers), wait_ms)) {
+      std::string heard;
+      for (const std::string& w : remote.MismatchedWorkers()) heard += "\n  " + w;
+      std::fprintf(stderr,
+                   "cred run: %zu of %d planner workers for %s (fingerprint %s) announced "
+                   "themselves within %.0f s on %s%s%s\n",
+                   remote.LiveWorkers().size(), std::max(1, flags.workers), domain->name().c_str(),
+                   fingerprint.c_str(), wait_ms / 1000.0, url.c_str(),
+                   heard.empty() ? "" : "; heard, but not usable:", heard.c_str());
       return 1;
     }
   }
   std::fflush(stdout);
+  termination_watch->Watch([&designer](const char* name) {
+    designer.Interrupt(std::string("interrupted by ") + name);
+  });
   designer.Start();
-  const Designer::Summary summary = designer.Wait(24 * 3600 * 1000);
-  // The last ROUND and the SESSION_END may still be queued in LCM (bounded,
-  // so a recorder that failed cannot hang the exit).
-  if (recorder) recorder->WaitForCommits(1, static_cast<int64_t>(summary.rounds.size()), 10000);
+  const Designer::Summary summary = designer.Wait(std::numeric_limits<int>::max());
+  termination_watch->Stop();
+  // The designer returns once the recorder acknowledged the end, so in one
+  // process everything is committed; flush what the recorder still queues.
+  if (recorder) recorder->Flush();
   transport.Stop();
 
   double total_ms = 0;
@@ -164,8 +311,17 @@ int Run(const RunFlags& flags) {
                 static_cast<long long>(stats.requests_sent), static_cast<long long>(stats.reassigned),
                 static_cast<long long>(stats.duplicates_dropped));
   }
-  if (in_process) std::printf("Session written to %s (session id %s)\n", flags.db.c_str(),
-                              config.session_id.c_str());
+  if (in_process && (summary.completed || summary.interrupted)) {
+    std::printf("Session %s to %s (session id %s)\n",
+                summary.completed ? "written" : "interrupted; what was done is written",
+                db.c_str(), config.session_id.c_str());
+  }
+  if (summary.interrupted) {
+    std::fprintf(stderr, "cred run: %s; continue it with: cred run --resume %s --session %s\n",
+                 summary.error.c_str(), in_process ? db.c_str() : "<the recorder's db>",
+                 config.session_id.c_str());
+    return 130;
+  }
   if (!summary.completed) {
     std::fprintf(stderr, "cred run: %s\n", summary.error.c_str());
     return 1;
@@ -209,13 +365,39 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::IsMember({"workers", "local"}));
   run_cmd->add_flag("--quiet", run.quiet, "Only warnings and errors from the services");
+  run_cmd->add_option("--deadline-s", run.deadline_s,
+                      "End the session as aborted, with the reason, when a service it needs "
+                      "(belief sampler, recorder, planner workers, a silent preference collector) "
+                      "makes no progress for this long; it is named after 3 s. 0: never")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 86400.0));
+  run_cmd->add_option("--answer-timeout-s", run.answer_timeout_s,
+                      "End the session as aborted when a query stays unanswered this long, even "
+                      "while the collector is alive. 0: no limit")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 86400.0));
+  run_cmd->add_option("--retry-ms", run.retry_ms,
+                      "First re-send of a message that was not answered (doubling up to 2 s)")
+      ->capture_default_str()
+      ->check(CLI::Range(10, 60000));
+  run_cmd->add_flag("--no-recorder", run.no_recorder,
+                    "udpm only: run without a cred-recorder acknowledging the rounds (nothing "
+                    "is stored). Without it a session no recorder acknowledges does not start");
+  run_cmd->add_option("--resume", run.resume,
+                      "Continue an interrupted or aborted session from this session database at "
+                      "its next round, with its own settings (session and domain flags are not "
+                      "used); in one process the session goes on being written to it")
+      ->check(CLI::ExistingFile);
+  run_cmd->add_option("--session", run.resume_session,
+                      "With --resume: the session to continue (default: the newest unfinished)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
   try {
-    if (*run_cmd) return cred::Run(run);
+    cred::TerminationWatch termination_watch;  // before any thread starts
+    if (*run_cmd) return cred::Run(run, &termination_watch);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cred: error: %s\n", e.what());
     return 2;

@@ -5,10 +5,22 @@
 // it; when the answer is in and the updated belief arrives it publishes the
 // ROUND record (with the reward accuracy when the true w is known) and goes
 // on, until the last round, then SESSION_END.
+//
+// The round protocol under loss and restarts (docs/protocol.md): the designer
+// re-publishes whatever it waits for, with back-off — SESSION_START (all
+// session long, faster while it waits for a belief or the recorder), the open
+// QUERY until its answer comes, every ROUND and the SESSION_END until the
+// recorder acknowledges them — and sends a lagging belief sampler the answers
+// it lacks (HISTORY). It names the service that does not answer after
+// report_after_ms and ends the session as aborted, with the reason, after
+// deadline_ms. A session is complete only when the recorder has acknowledged
+// every round and its end.
 
 #include <Eigen/Core>
+#include <chrono>
 #include <condition_variable>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -17,9 +29,9 @@
 #include <vector>
 
 #include "common/accuracy.h"
+#include "common/domain.h"
 #include "common/query_generator.h"
 #include "common/session_config.h"
-#include "common/domain.h"
 #include "services/wire/message_validator.h"
 #include "services/wire/messages.h"
 #include "services/wire/subscriptions.h"
@@ -30,14 +42,6 @@ namespace cred {
 
 class Designer {
  public:
-  struct Options {
-    SessionConfig config;  // its user.w, when set, is the ground truth for accuracy
-    std::string sender = "designer";
-    // SESSION_START is repeated at this period until the first belief comes
-    // back (services may start after the designer on udpm).
-    int announce_period_ms = 500;
-  };
-
   struct RoundReport {
     int round = 0;
     Query query;
@@ -47,9 +51,44 @@ class Designer {
     double wall_ms = 0.0;
   };
 
+  struct Options {
+    SessionConfig config;  // its user.w, when set, is the ground truth for accuracy
+    std::string sender = "designer";
+    // DomainFingerprint of the domain, announced so services can check they
+    // loaded the same one; computed when empty.
+    std::string fingerprint;
+    // A message waited for is re-sent after retry_ms, then after twice as
+    // long, up to max_retry_ms between re-sends.
+    int retry_ms = 100;
+    int max_retry_ms = 2000;
+    // SESSION_START is re-published at least this often for the whole
+    // session, so restarted services rejoin.
+    int announce_period_ms = 1000;
+    // After this long without progress the designer warns, naming the
+    // service it waits for; again every report_after_ms.
+    int report_after_ms = 3000;
+    // After this long without progress from a service that is needed (and,
+    // for answers, a preference collector that has fallen silent too) the
+    // session ends as aborted with the reason. 0: never.
+    int deadline_ms = 60000;
+    // An unanswered query ends the session as aborted after this long even
+    // while the collector is alive. 0: no limit (a person may think).
+    int answer_timeout_ms = 0;
+    // Rounds are done only when the recorder acknowledges them, and the
+    // first round waits for its acknowledgement of the session.
+    bool require_recorder = true;
+    // At most this many completed rounds may wait for the recorder's
+    // acknowledgement before the next round starts.
+    int max_unacknowledged_rounds = 4;
+    // Rounds already done (cred run --resume): the session goes on from the
+    // round after them, and a belief sampler that lacks them gets them.
+    std::vector<RoundReport> resume;
+  };
+
   struct Summary {
     bool completed = false;
-    std::string error;  // why the session was aborted, if it was
+    bool interrupted = false;  // ended by Interrupt()
+    std::string error;  // why the session was aborted or interrupted, if it was
     std::vector<RoundReport> rounds;
   };
 
@@ -63,6 +102,9 @@ class Designer {
 
   // Announces the session; rounds follow as messages arrive.
   void Start();
+  // Ends the session as interrupted (resumable), e.g. on SIGINT; the recorder
+  // is told, waiting for its acknowledgement up to deadline_ms.
+  void Interrupt(const std::string& why);
   // Blocks until the session completed or was aborted, or timeout_ms passed
   // (then Summary::completed is false and error says so).
   Summary Wait(int timeout_ms);
@@ -70,16 +112,41 @@ class Designer {
   int64_t rejected() const;
 
  private:
+  using Clock = std::chrono::steady_clock;
+  enum class Phase {
+    kStarting,  // waiting for the recorder's acknowledgement of SESSION_START
+    kBelief,    // waiting for the belief after round_ answers
+    kBuilding,  // building query round_
+    kAnswer,    // query round_ is out, waiting for its answer
+    kRecorder,  // round_ done, waiting for the recorder before the next round
+    kEnding,    // SESSION_END out, waiting for its acknowledgement
+    kDone,
+  };
+  struct Unacknowledged {
+    round_t round;
+    query_t query;
+    Clock::time_point sent;
+    int retries = 0;
+  };
+
   void OnBelief(const belief_t& belief);
   void OnPreference(const preference_t& preference);
-  // Requires mutex_ (held by lock, which it may release).
-  void HandleBelief(const belief_t& belief, std::unique_lock<std::mutex>& lock);
+  void OnAck(const ack_t& ack);
+  void OnHeartbeat(const heartbeat_t& beat);
+  // Require mutex_.
+  void HandleBelief(const belief_t& belief);
+  void StartRound(const Belief& belief);
+  void SetPhase(Phase phase);
+  void SendHistory(int from_answer);
+  void EndLocked(int8_t why, const std::string& detail);
   void Reject(const char* channel, const header_t& header, const std::string& reason);
-  void Announce();
-  void AnnounceLoop();
+  session_start_t AnnouncementLocked() const;
+  void Watchdog();
+  // What is waited for and who is responsible, for reports; "" when nothing.
+  std::string WaitingForLocked(Clock::time_point now, bool* responsible_alive) const;
+  int RetryInterval(int retries) const;
   // On the work queue.
   void BuildQuery(int round, const Belief& belief);
-  void Finish(bool completed, const std::string& detail);
 
   Transport& transport_;
   const Domain& domain_;
@@ -93,18 +160,30 @@ class Designer {
 
   mutable std::mutex mutex_;
   std::condition_variable cv_;
-  int round_ = 0;  // the round whose query is out (0: none yet)
-  bool query_ready_ = false;
+  Phase phase_ = Phase::kStarting;
+  Clock::time_point phase_since_;
+  int round_ = 0;  // the round whose query is out or being built (0: none yet)
   Query query_;
+  query_t query_message_;
   std::optional<int> answer_;
-  std::optional<belief_t> pending_belief_;  // arrived before its round's answer
-  std::chrono::steady_clock::time_point round_start_;
+  std::optional<belief_t> pending_belief_;  // arrived before its round's answer or acknowledgement
+  std::optional<Belief> next_belief_;       // kRecorder: opens the next round
+  Clock::time_point round_start_;
+  std::map<int, Unacknowledged> unacknowledged_;  // round → its ROUND and QUERY
+  session_end_t end_message_{};
+  bool end_acknowledged_ = false;
   bool started_ = false;
-  bool heard_belief_ = false;
-  bool finished_ = false;
+  bool finished_ = false;  // Summary final; the watchdog stops
   Summary summary_;
   int64_t rejected_ = 0;
-  std::thread announce_thread_;
+  // Re-send bookkeeping.
+  Clock::time_point last_announce_;
+  Clock::time_point last_resend_;
+  int resends_ = 0;
+  Clock::time_point last_history_;
+  Clock::time_point last_report_;
+  std::map<std::string, Clock::time_point> heard_role_;  // role → last heartbeat
+  std::thread watchdog_;
   MessageValidator validator_;  // sizes, dimensions, finite values
   Subscriptions subscriptions_;  // last: unsubscribed first
 };

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <chrono>
+#include <set>
 #include <stdexcept>
 
 #include "services/wire/channels.h"
@@ -13,7 +14,10 @@
 namespace cred {
 
 RemotePlanningBackend::RemotePlanningBackend(Transport& transport, Options options)
-    : transport_(transport), options_(std::move(options)), stamper_(options_.sender) {
+    : transport_(transport),
+      options_(std::move(options)),
+      stamper_(options_.sender),
+      next_request_id_((ProcessInstance() & 0x7fffffff) << 20) {
   CRED_CHECK_ARG(!options_.domain.empty(), "the backend needs the session's domain name");
   CRED_CHECK_ARG(options_.worker_timeout_ms >= 50,
                  "worker_timeout_ms must be >= 50, got " << options_.worker_timeout_ms);
@@ -35,19 +39,59 @@ void RemotePlanningBackend::BeginRound(const std::string& session_id, int round)
 }
 
 void RemotePlanningBackend::OnHeartbeat(const heartbeat_t& beat) {
-  if (beat.domain != options_.domain || beat.worker_id.empty()) return;
+  if (beat.role != kPlannerWorkerRole || beat.worker_id.empty()) return;
+  if (!validator_.Check(beat).empty()) return;
   std::lock_guard<std::mutex> lock(mutex_);
+  if (beat.domain != options_.domain) {
+    mismatched_[beat.worker_id] = "plans domain '" + beat.domain + "'";
+    return;
+  }
+  if (!options_.fingerprint.empty() && beat.fingerprint != options_.fingerprint) {
+    if (!mismatched_.count(beat.worker_id)) {
+      spdlog::warn("planner worker '{}' plans {} with domain fingerprint {}, this session's is {} "
+                   "(another map, model file or domain config?): it gets no work",
+                   beat.worker_id, beat.domain, beat.fingerprint, options_.fingerprint);
+    }
+    mismatched_[beat.worker_id] = "plans '" + beat.domain + "' with domain fingerprint " +
+                                  beat.fingerprint + ", the session's is " + options_.fingerprint;
+    return;
+  }
+  mismatched_.erase(beat.worker_id);
+  const int64_t now = NowUtime();
   if (beat.state == heartbeat_t::STATE_STOPPING) {
     last_heard_utime_.erase(beat.worker_id);
-  } else {
-    // Receive time, not the sender's clock: hosts' clocks may disagree.
-    last_heard_utime_[beat.worker_id] = NowUtime();
+    cv_.notify_all();
+    return;
+  }
+  // Receive time, not the sender's clock: hosts' clocks may disagree.
+  last_heard_utime_[beat.worker_id] = now;
+  auto [known, first] = instance_.try_emplace(beat.worker_id, beat.header.instance);
+  const bool restarted = !first && known->second != beat.header.instance;
+  known->second = beat.header.instance;
+  const std::set<int64_t> held(beat.pending.begin(), beat.pending.end());
+  int lost = 0;
+  for (auto& [id, p] : pending_) {
+    if (p.done || p.worker_id != beat.worker_id) continue;
+    if (restarted) {
+      p.absent_beats = 2;
+    } else if (held.count(id)) {
+      p.absent_beats = 0;
+    } else if (now - p.sent_utime > 20000) {  // the beat was built after the request arrived
+      ++p.absent_beats;
+    }
+    lost += p.absent_beats >= 2;
+  }
+  if (restarted) {
+    spdlog::warn("planner worker '{}' restarted (new process instance); re-sending its {} "
+                 "outstanding requests",
+                 beat.worker_id, lost);
   }
   cv_.notify_all();
 }
 
 void RemotePlanningBackend::OnResult(const plan_result_t& result) {
   std::lock_guard<std::mutex> lock(mutex_);
+  if (result.header.session_id != session_id_) return;  // another session's designer
   if (!result.worker_id.empty()) last_heard_utime_[result.worker_id] = NowUtime();
   auto it = pending_.find(result.request_id);
   if (it == pending_.end() || it->second.done) {
@@ -103,6 +147,25 @@ std::vector<std::string> RemotePlanningBackend::LiveWorkers() const {
   return LiveWorkersLocked();
 }
 
+std::vector<std::string> RemotePlanningBackend::MismatchedWorkers() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<std::string> out;
+  for (const auto& [id, why] : mismatched_) out.push_back(id + " " + why);
+  return out;
+}
+
+std::string RemotePlanningBackend::NoWorkerReasonLocked() const {
+  std::string reason = "no planner worker for domain '" + options_.domain + "'";
+  if (!options_.fingerprint.empty()) reason += " with fingerprint " + options_.fingerprint;
+  reason += " has sent a heartbeat within " + std::to_string(options_.no_worker_timeout_ms) + " ms";
+  if (!mismatched_.empty()) {
+    reason += "; heard, but not usable:";
+    for (const auto& [id, why] : mismatched_) reason += " " + id + " " + why + ";";
+    reason.pop_back();
+  }
+  return reason;
+}
+
 bool RemotePlanningBackend::WaitForWorkers(int count, int timeout_ms) const {
   std::unique_lock<std::mutex> lock(mutex_);
   return cv_.wait_for(lock, std::chrono::milliseconds(timeout_ms),
@@ -114,7 +177,10 @@ RemotePlanningBackend::Stats RemotePlanningBackend::stats() const {
   return stats_;
 }
 
-void RemotePlanningBackend::Send(int64_t request_id, const Pending& pending) {
+void RemotePlanningBackend::Send(int64_t request_id, Pending& pending) {
+  pending.sent_utime = NowUtime();
+  pending.absent_beats = 0;
+  ++pending.sends;
   const plan_request_t message =
       ToMessage(pending.job, stamper_.Make(session_id_, round_), request_id, pending.worker_id,
                 options_.domain);
@@ -126,9 +192,7 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vecto
   std::unique_lock<std::mutex> lock(mutex_);
   if (!cv_.wait_for(lock, std::chrono::milliseconds(options_.no_worker_timeout_ms),
                     [&] { return !LiveWorkersLocked().empty(); })) {
-    throw std::runtime_error("no planner worker for domain '" + options_.domain +
-                             "' has sent a heartbeat within " +
-                             std::to_string(options_.no_worker_timeout_ms) + " ms");
+    throw std::runtime_error(NoWorkerReasonLocked());
   }
   // Every live worker gets a share; parts are assigned round-robin.
   std::vector<std::string> workers = LiveWorkersLocked();
@@ -154,6 +218,11 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vecto
       const int64_t id = next_request_id_++;
       Pending& p = pending_[id];
       p.job = std::move(piece);
+      if (ms_per_trajectory_ >= 0) {
+        p.expected_ms = ms_per_trajectory_ * (p.job.kind == PlanJob::Kind::kRandomRollouts
+                                                  ? p.job.count
+                                                  : static_cast<double>(p.job.weights.rows()));
+      }
       p.worker_id = workers[next_worker++ % workers.size()];
       parts.push_back({j, id});
       Send(id, p);
@@ -166,25 +235,37 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vecto
     const bool all_done = std::all_of(parts.begin(), parts.end(),
                                       [&](const Part& p) { return pending_[p.request_id].done; });
     if (all_done) break;
-    cv_.wait_for(lock, std::chrono::milliseconds(std::max(10, options_.worker_timeout_ms / 4)));
+    cv_.wait_for(lock, std::chrono::milliseconds(5));
     workers = LiveWorkersLocked();
     if (workers.empty()) {
       if (std::chrono::steady_clock::now() - no_worker_since >
           std::chrono::milliseconds(options_.no_worker_timeout_ms)) {
-        throw std::runtime_error("all planner workers fell silent with requests outstanding");
+        throw std::runtime_error("all planner workers fell silent with requests outstanding (" +
+                                 NoWorkerReasonLocked() + ")");
       }
       continue;
     }
     no_worker_since = std::chrono::steady_clock::now();
     for (const Part& part : parts) {
       Pending& p = pending_[part.request_id];
-      if (p.done || std::find(workers.begin(), workers.end(), p.worker_id) != workers.end()) {
+      if (p.done) continue;
+      if (std::find(workers.begin(), workers.end(), p.worker_id) != workers.end()) {
+        // Overdue: 4 × its expected planning plus resend_after_ms, doubled per re-send.
+        const double overdue_ms = (4.0 * p.expected_ms + options_.resend_after_ms) *
+                                  static_cast<double>(1 << std::min(p.sends - 1, 6));
+        if (p.absent_beats >= 2 ||
+            static_cast<double>(NowUtime() - p.sent_utime) / 1000.0 > overdue_ms) {
+          // Lost on the way there or back, or the worker restarted: again.
+          Send(part.request_id, p);
+          ++stats_.resent;
+        }
         continue;
       }
       spdlog::warn("planner worker '{}' is silent or sent a bad result; re-assigning request {} "
                    "to '{}'",
                    p.worker_id, part.request_id, workers[next_worker % workers.size()]);
       p.worker_id = workers[next_worker++ % workers.size()];
+      p.sends = 0;
       Send(part.request_id, p);
       ++stats_.reassigned;
     }

@@ -4,6 +4,17 @@
 // addresses each PLAN_REQUEST to one worker by id, re-assigns a request whose
 // worker has fallen silent, and drops duplicate or late PLAN_RESULTs by
 // request id.
+//
+// Loss and restarts (docs/protocol.md): a request whose result has not come
+// within resend_after (a few times its expected planning time plus a round
+// trip, doubling with each re-send) is sent again; so is one that two
+// heartbeats of its worker, heard after it was sent, do not list (lost on the
+// way there or back). The worker ignores a re-send of what it is planning and
+// repeats a result it still has, so re-sending early costs a message. A
+// worker whose heartbeat carries a new process instance has restarted: its
+// outstanding requests are sent again. Workers of another domain or another
+// domain fingerprint (another map, model or config) get no work and are named
+// when no worker can take it.
 
 #include <condition_variable>
 #include <cstdint>
@@ -23,6 +34,8 @@ class RemotePlanningBackend : public PlanningBackend {
  public:
   struct Options {
     std::string domain;  // only workers announcing this domain get work
+    // Only workers announcing this DomainFingerprint get work; "" takes any.
+    std::string fingerprint;
     // A worker whose last heartbeat is older than this is considered gone
     // and its outstanding requests go to another worker.
     int worker_timeout_ms = 1000;
@@ -34,6 +47,9 @@ class RemotePlanningBackend : public PlanningBackend {
     // work smaller than a message round trip is not fanned out. 0: always
     // split across every live worker.
     double min_part_ms = 2.0;
+    // A result not heard this long after its request, beyond the request's
+    // expected planning time × 4, makes the request go out again.
+    int resend_after_ms = 30;
     std::string sender = "designer";
   };
 
@@ -47,12 +63,15 @@ class RemotePlanningBackend : public PlanningBackend {
 
   // Workers heard from within worker_timeout_ms, sorted by id.
   std::vector<std::string> LiveWorkers() const;
+  // Workers heard that cannot get this session's work, each with why.
+  std::vector<std::string> MismatchedWorkers() const;
   // Blocks until at least `count` workers are live or timeout_ms passes.
   bool WaitForWorkers(int count, int timeout_ms) const;
 
   struct Stats {
     int64_t requests_sent = 0;
     int64_t reassigned = 0;          // requests re-sent to another worker
+    int64_t resent = 0;              // requests re-sent after loss or a worker's restart
     int64_t duplicates_dropped = 0;  // results for requests already done
     int64_t results_received = 0;
     // Time inside Run(), and of it the workers' planning on the critical
@@ -67,6 +86,10 @@ class RemotePlanningBackend : public PlanningBackend {
   struct Pending {
     PlanJob job;
     std::string worker_id;
+    int64_t sent_utime = 0;
+    int sends = 0;          // times sent to its current worker
+    double expected_ms = 0; // planning time expected from the workers' average
+    int absent_beats = 0;  // heartbeats of its worker, heard after sending, not listing it
     bool done = false;
     double plan_ms = 0.0;  // the worker's own planning time
     std::string error;
@@ -76,7 +99,8 @@ class RemotePlanningBackend : public PlanningBackend {
   void OnResult(const plan_result_t& result);
   // Requires mutex_.
   std::vector<std::string> LiveWorkersLocked() const;
-  void Send(int64_t request_id, const Pending& pending);
+  std::string NoWorkerReasonLocked() const;
+  void Send(int64_t request_id, Pending& pending);
 
   Transport& transport_;
   Options options_;
@@ -84,8 +108,10 @@ class RemotePlanningBackend : public PlanningBackend {
   mutable std::mutex mutex_;
   mutable std::condition_variable cv_;
   std::map<std::string, int64_t> last_heard_utime_;  // worker id → heartbeat time
+  std::map<std::string, int64_t> instance_;          // worker id → its process instance
+  std::map<std::string, std::string> mismatched_;    // worker id → why it gets no work
   std::map<int64_t, Pending> pending_;               // request id → request
-  int64_t next_request_id_ = 1;
+  int64_t next_request_id_;  // starts at a random value: ids differ across designer restarts
   std::string session_id_;
   int round_ = 0;
   double ms_per_trajectory_ = -1.0;  // moving average over results; < 0: none yet

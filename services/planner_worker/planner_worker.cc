@@ -4,6 +4,7 @@
 
 #include <chrono>
 
+#include "common/domain_fingerprint.h"
 #include "common/plan_job.h"
 #include "services/wire/channels.h"
 #include "services/wire/round_messages.h"
@@ -18,38 +19,57 @@ PlannerWorker::PlannerWorker(Transport& transport, const Domain& domain, Options
   CRED_CHECK_ARG(!options_.worker_id.empty(), "worker_id must not be empty");
   CRED_CHECK_ARG(options_.heartbeat_period_ms >= 10,
                  "heartbeat_period_ms must be >= 10, got " << options_.heartbeat_period_ms);
+  CRED_CHECK_ARG(options_.result_cache_size >= 1,
+                 "result_cache_size must be >= 1, got " << options_.result_cache_size);
+  if (options_.fingerprint.empty()) options_.fingerprint = DomainFingerprint(domain_);
   validator_.set_feature_dim(domain_.feature_dim());
   validator_.set_theta_dim(domain_.parameter_space().dim());
   queue_ = std::make_unique<WorkQueue>(options_.worker_id);
   subscription_ = transport_.Subscribe<plan_request_t>(
       channels::kPlanRequest,
       [this](const plan_request_t& request, const RawView&) { OnRequest(request); });
-  heartbeat_thread_ = std::thread([this] { HeartbeatLoop(); });
+  Heartbeater::Options beat;
+  beat.role = kPlannerWorkerRole;
+  beat.sender = options_.worker_id;
+  beat.period_ms = options_.heartbeat_period_ms;
+  beat.worker_id = options_.worker_id;
+  beat.domain = domain_.name();
+  beat.fingerprint = options_.fingerprint;
+  heartbeat_ = std::make_unique<Heartbeater>(transport_, beat, [this](heartbeat_t& b) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    b.state = pending_.empty() ? heartbeat_t::STATE_IDLE : heartbeat_t::STATE_BUSY;
+    b.requests_handled = requests_handled_.load();
+    for (const RequestKey& key : pending_) {
+      if (b.pending.size() >= 4096) break;
+      b.pending.push_back(std::get<2>(key));
+    }
+  });
 }
 
 PlannerWorker::~PlannerWorker() {
   transport_.Unsubscribe(subscription_);
-  {
-    std::lock_guard<std::mutex> lock(stop_mutex_);
-    stopping_ = true;
-  }
-  stop_cv_.notify_all();
-  heartbeat_thread_.join();
   queue_.reset();
-  try {
-    PublishHeartbeat(heartbeat_t::STATE_STOPPING);
-  } catch (const std::exception& e) {
-    spdlog::warn("{}: could not announce stopping: {}", options_.worker_id, e.what());
-  }
+  heartbeat_.reset();  // its last beat says STOPPING
 }
 
 void PlannerWorker::OnRequest(const plan_request_t& request) {
   if (request.worker_id != options_.worker_id) return;  // another worker's job
+  const RequestKey key{request.header.session_id, request.header.instance, request.request_id};
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (pending_.count(key)) return;  // a re-send of what we are planning
+  if (auto done = results_.find(key); done != results_.end()) {
+    // A re-send of what we answered: the result was lost on the way.
+    plan_result_t again = done->second;
+    again.header = stamper_.Make(request.header.session_id, request.header.round);
+    ++results_repeated_;
+    transport_.Publish(channels::kPlanResult, again);
+    return;
+  }
+  pending_.insert(key);
   queue_->Post([this, request] { Execute(request); });
 }
 
 void PlannerWorker::Execute(const plan_request_t& request) {
-  busy_ = true;
   const auto start = std::chrono::steady_clock::now();
   plan_result_t result;
   result.request_id = request.request_id;
@@ -77,33 +97,18 @@ void PlannerWorker::Execute(const plan_request_t& request) {
   result.plan_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   result.header = stamper_.Make(request.header.session_id, request.header.round);
-  transport_.Publish(channels::kPlanResult, result);
-  busy_ = false;
-}
-
-void PlannerWorker::PublishHeartbeat(int8_t state) {
-  heartbeat_t beat;
-  beat.header = stamper_.Make("", 0);
-  beat.worker_id = options_.worker_id;
-  beat.domain = domain_.name();
-  beat.state = state;
-  beat.requests_handled = requests_handled_.load();
-  transport_.Publish(channels::kHeartbeat, beat);
-}
-
-void PlannerWorker::HeartbeatLoop() {
-  std::unique_lock<std::mutex> lock(stop_mutex_);
-  while (!stopping_) {
-    lock.unlock();
-    try {
-      PublishHeartbeat(busy_ ? heartbeat_t::STATE_BUSY : heartbeat_t::STATE_IDLE);
-    } catch (const std::exception& e) {
-      spdlog::warn("{}: heartbeat failed: {}", options_.worker_id, e.what());
+  {
+    const RequestKey key{request.header.session_id, request.header.instance, request.request_id};
+    std::lock_guard<std::mutex> lock(mutex_);
+    pending_.erase(key);
+    results_[key] = result;
+    result_order_.push_back(key);
+    while (static_cast<int>(result_order_.size()) > options_.result_cache_size) {
+      results_.erase(result_order_.front());
+      result_order_.pop_front();
     }
-    lock.lock();
-    stop_cv_.wait_for(lock, std::chrono::milliseconds(options_.heartbeat_period_ms),
-                      [this] { return stopping_; });
   }
+  transport_.Publish(channels::kPlanResult, result);
 }
 
 }  // namespace cred

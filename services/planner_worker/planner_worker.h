@@ -2,16 +2,24 @@
 // Planner worker: stateless, any number, on any host. Executes the
 // PLAN_REQUESTs addressed to its worker id (common/plan_job.h) and publishes
 // PLAN_RESULTs; announces itself with HEARTBEATs so the designer knows it is
-// alive and for which domain.
+// alive, for which domain (and its fingerprint), and which requests it holds.
+//
+// Idempotent (docs/protocol.md): a request it is already planning is ignored;
+// one it has answered recently gets the same result again (the result may have
+// been lost); plans are deterministic, so any other request is simply planned.
 
 #include <atomic>
-#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
-#include <thread>
+#include <tuple>
 
 #include "common/domain.h"
+#include "services/wire/heartbeat.h"
 #include "services/wire/message_validator.h"
 #include "services/wire/messages.h"
 #include "services/wire/transport.h"
@@ -26,6 +34,10 @@ class PlannerWorker {
     // Period of HEARTBEAT messages; the designer treats a worker silent for
     // several periods as gone (RemotePlanningBackend::Options).
     int heartbeat_period_ms = 200;
+    // DomainFingerprint of the domain; computed from it when empty.
+    std::string fingerprint;
+    // Results kept to answer a re-sent request at once.
+    int result_cache_size = 64;
   };
 
   // The domain must outlive the worker. Subscribes immediately; heartbeats
@@ -37,12 +49,14 @@ class PlannerWorker {
 
   int64_t requests_handled() const { return requests_handled_.load(); }
   int64_t requests_rejected() const { return requests_rejected_.load(); }
+  int64_t results_repeated() const { return results_repeated_.load(); }
+  const std::string& fingerprint() const { return options_.fingerprint; }
 
  private:
+  // (session, designer instance, request id): request ids are the designer's.
+  using RequestKey = std::tuple<std::string, int64_t, int64_t>;
   void OnRequest(const plan_request_t& request);
   void Execute(const plan_request_t& request);
-  void HeartbeatLoop();
-  void PublishHeartbeat(int8_t state);
 
   Transport& transport_;
   const Domain& domain_;
@@ -50,14 +64,15 @@ class PlannerWorker {
   HeaderStamper stamper_;
   std::atomic<int64_t> requests_handled_{0};
   std::atomic<int64_t> requests_rejected_{0};
-  std::atomic<bool> busy_{false};
+  std::atomic<int64_t> results_repeated_{0};
   MessageValidator validator_;  // sizes, dimensions, finite values
+  std::mutex mutex_;
+  std::set<RequestKey> pending_;                  // queued or being planned
+  std::map<RequestKey, plan_result_t> results_;   // recent results
+  std::deque<RequestKey> result_order_;           // oldest first
   SubscriptionId subscription_ = 0;
-  std::mutex stop_mutex_;
-  std::condition_variable stop_cv_;
-  bool stopping_ = false;
   std::unique_ptr<WorkQueue> queue_;
-  std::thread heartbeat_thread_;
+  std::unique_ptr<Heartbeater> heartbeat_;
 };
 
 }  // namespace cred

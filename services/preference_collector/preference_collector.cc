@@ -5,6 +5,7 @@
 #include <chrono>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 
 #include "common/session_config.h"
 #include "services/wire/channels.h"
@@ -23,9 +24,19 @@ PreferenceCollector::PreferenceCollector(Transport& transport, Options options)
   subscriptions_.Add<session_start_t>(channels::kSessionStart,
                                       [this](const session_start_t& m) { OnSessionStart(m); });
   subscriptions_.Add<query_t>(channels::kQuery, [this](const query_t& m) { OnQuery(m); });
+  Heartbeater::Options beat;
+  beat.role = kPreferenceCollectorRole;
+  beat.sender = options_.sender;
+  beat.period_ms = options_.heartbeat_period_ms;
+  heartbeat_ = std::make_unique<Heartbeater>(transport_, beat, [this](heartbeat_t& b) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    b.header.session_id = session_id_;
+    b.requests_handled = answered_;
+  });
 }
 
 PreferenceCollector::~PreferenceCollector() {
+  heartbeat_.reset();
   subscriptions_.Clear();
   queue_.reset();
 }
@@ -77,16 +88,25 @@ void PreferenceCollector::OnSessionStart(const session_start_t& start) {
   validator_.set_feature_dim(start.num_features);
   validator_.set_theta_dim(start.theta_dim);
   last_round_answered_ = 0;
+  last_answer_.reset();
 }
 
 void PreferenceCollector::OnQuery(const query_t& query) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (query.header.session_id == session_id_ && query.header.round <= last_round_answered_ &&
       query.header.round >= 1) {
-    return;  // already answered
+    // A re-sent query: our answer may have been lost. Repeat it; a round
+    // still being answered is ignored (the person is asked once).
+    if (query.header.round == last_round_answered_ && last_answer_) {
+      preference_t again = *last_answer_;
+      again.header = stamper_.Make(session_id_, again.header.round);
+      transport_.Publish(channels::kPreference, again);
+    }
+    return;
   }
+  // Any later round: a restarted collector joins at the round that is open.
   std::string bad = CheckHeader(query.header, session_id_, last_round_answered_ + 1,
-                                last_round_answered_ + 1);
+                                std::numeric_limits<int>::max());
   if (bad.empty()) bad = validator_.Check(query);
   if (bad.empty()) {
     try {
@@ -102,6 +122,7 @@ void PreferenceCollector::OnQuery(const query_t& query) {
     return;
   }
   last_round_answered_ = query.header.round;
+  last_answer_.reset();
   queue_->Post([this, query] { Answer(query); });
 }
 
@@ -134,7 +155,8 @@ void PreferenceCollector::Answer(const query_t& query) {
   if (options_.mode == Options::Mode::kSimulated) {
     std::lock_guard<std::mutex> lock(mutex_);  // OnSessionStart may replace the user
     if (!user_ || query.header.session_id != session_id_) return;
-    answer = user_->Choose(ToEigen(query.a.features), ToEigen(query.b.features));
+    answer = user_->Choose(query.header.round, ToEigen(query.a.features),
+                           ToEigen(query.b.features));
     source = "simulated";
   } else {
     answer = AskPerson(query);
@@ -151,9 +173,13 @@ void PreferenceCollector::Answer(const query_t& query) {
   p.source = source;
   p.response_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (query.header.session_id != session_id_) return;
+    if (query.header.round == last_round_answered_) last_answer_ = p;
+    ++answered_;
+  }
   transport_.Publish(channels::kPreference, p);
-  std::lock_guard<std::mutex> lock(mutex_);
-  ++answered_;
 }
 
 }  // namespace cred

@@ -4,6 +4,12 @@
 // ground-truth w (SESSION_START's true_w; noiseless or Boltzmann-rational as
 // the session config's user says), or a person at a terminal who sees both
 // options' features and types A or B.
+//
+// Idempotent (docs/protocol.md): the designer re-sends the QUERY of the open
+// round until it hears the answer. A query already answered gets the same
+// PREFERENCE again (the answer may have been lost); one being answered is
+// ignored, so a person is asked once. Simulated answers depend only on the
+// user's seed and the round, so a restarted collector answers alike.
 
 #include <cstdio>
 #include <iosfwd>
@@ -15,6 +21,7 @@
 
 #include "common/likelihood.h"
 #include "common/users.h"
+#include "services/wire/heartbeat.h"
 #include "services/wire/message_validator.h"
 #include "services/wire/messages.h"
 #include "services/wire/subscriptions.h"
@@ -33,6 +40,7 @@ class PreferenceCollector {
     std::ostream* out = nullptr;  // terminal output (default std::cout)
     // Only this session is answered; empty: the first SESSION_START heard.
     std::string session_filter;
+    int heartbeat_period_ms = 500;
   };
 
   PreferenceCollector(Transport& transport, Options options);
@@ -57,12 +65,14 @@ class PreferenceCollector {
   mutable std::mutex mutex_;
   std::string session_id_;
   std::vector<std::string> feature_names_;
-  int last_round_answered_ = 0;
+  int last_round_answered_ = 0;          // the latest round asked (answered or being answered)
+  std::optional<preference_t> last_answer_;  // the answer to it, once given
   int64_t answered_ = 0;
   int64_t rejected_ = 0;
   std::unique_ptr<SimulatedUser> user_;
   MessageValidator validator_;  // sizes, dimensions, finite values
-  Subscriptions subscriptions_;  // last: unsubscribed first
+  Subscriptions subscriptions_;
+  std::unique_ptr<Heartbeater> heartbeat_;  // last: stops first
 };
 
 }  // namespace cred

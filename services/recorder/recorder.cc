@@ -27,6 +27,9 @@ struct Recorder::Event {
 
 struct Recorder::SessionState {
   bool row_exists = false;  // the sessions table has it (maybe a placeholder)
+  bool placeholder = true;  // its SESSION_START is not stored
+  int num_rounds = 0;       // from its SESSION_START
+  SessionStatus status = SessionStatus::kRunning;
   int last_committed = -1;  // highest round stored
   std::map<int, std::vector<RawMessage>> pending;  // round -> raw, not yet committed
   std::map<int, query_t> queries;                  // round -> its latest QUERY
@@ -85,6 +88,7 @@ RoundRecord ToRoundRecord(const round_t& m, const query_t* query,
 Recorder::Recorder(Transport& transport, Options options)
     : transport_(transport),
       options_(std::move(options)),
+      stamper_(options_.sender),
       store_([&] {
         CRED_CHECK_ARG(!options_.db_path.empty(), "the recorder needs a database path");
         CRED_CHECK_ARG(options_.flush_interval_ms >= 1,
@@ -102,6 +106,8 @@ Recorder::Recorder(Transport& transport, Options options)
     Listen<heartbeat_t>(channels::kHeartbeat);
     Listen<round_t>(channels::kRound);
     Listen<session_end_t>(channels::kSessionEnd);
+    Listen<ack_t>(channels::kAck);
+    Listen<history_t>(channels::kHistory);
   } catch (...) {
     for (SubscriptionId id : subscriptions_) transport_.Unsubscribe(id);
     auto stop = std::make_unique<Event>();
@@ -110,13 +116,24 @@ Recorder::Recorder(Transport& transport, Options options)
     writer_.join();
     throw;
   }
-  static_assert(channels::kAll.size() == 9, "the recorder listens to every channel");
+  static_assert(channels::kAll.size() == 11, "the recorder listens to every channel");
+  if (options_.heartbeat_period_ms <= 0) return;
+  Heartbeater::Options beat;
+  beat.role = kRecorderRole;
+  beat.sender = options_.sender;
+  beat.period_ms = options_.heartbeat_period_ms;
+  heartbeat_ = std::make_unique<Heartbeater>(transport_, beat, [this](heartbeat_t& b) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    b.header.session_id = options_.session_id;
+    b.requests_handled = stats_.rounds_committed;
+  });
   spdlog::info("recorder: recording {} to {}",
                options_.session_id.empty() ? "every session" : "session " + options_.session_id,
                options_.db_path);
 }
 
 Recorder::~Recorder() {
+  heartbeat_.reset();
   for (SubscriptionId id : subscriptions_) transport_.Unsubscribe(id);
   auto stop = std::make_unique<Event>();
   stop->kind = Event::Kind::kStop;
@@ -278,7 +295,12 @@ Recorder::SessionState& Recorder::State(const std::string& session_id) {
   // First word of this session since the recorder started: resume from the
   // database.
   auto state = std::make_unique<SessionState>();
-  state->row_exists = store_.LoadSession(session_id).has_value();
+  if (const auto stored = store_.LoadSession(session_id)) {
+    state->row_exists = true;
+    state->placeholder = stored->placeholder;
+    state->num_rounds = stored->num_rounds;
+    state->status = stored->status;
+  }
   if (const auto last = store_.LastRound(session_id)) state->last_committed = last->round;
   return *sessions_.emplace(session_id, std::move(state)).first->second;
 }
@@ -313,17 +335,58 @@ void Recorder::OnSessionStart(Event& event) {
   if (m.has_true_w) s.true_w = ToEigen(m.true_w);
   s.started_utime = m.header.utime;
   SessionState& state = State(s.id);
+  const bool known = state.row_exists && !state.placeholder;
   try {
     store_.UpsertSession(s);
     state.row_exists = true;
-    std::lock_guard<std::mutex> lock(mutex_);
-    ++stats_.sessions_started;
+    state.placeholder = false;
+    state.num_rounds = s.num_rounds;
+    const auto ended = ended_by_.find(s.id);
+    if ((state.status == SessionStatus::kInterrupted || state.status == SessionStatus::kAborted) &&
+        (ended == ended_by_.end() || ended->second != m.header.instance) &&
+        store_.ReopenSession(s.id)) {
+      spdlog::info("recorder: session {} resumed by a new designer (was {})", s.id,
+                   SessionStatusName(state.status));
+      state.status = SessionStatus::kRunning;
+    }
+    if (!known) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++stats_.sessions_started;
+    }
+    Acknowledge(m.header, channels::kSessionStart, ack_t::STORED, "");
+  } catch (const StoreConflict& e) {
+    spdlog::error("recorder: SESSION_START of {} refused: {}", s.id, e.what());
+    Acknowledge(m.header, channels::kSessionStart, ack_t::CONFLICT, e.what());
   } catch (const std::exception& e) {
     spdlog::error("recorder: SESSION_START of {} not stored: {}", s.id, e.what());
-    std::lock_guard<std::mutex> lock(mutex_);
-    ++stats_.store_errors;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++stats_.store_errors;
+    }
+    Acknowledge(m.header, channels::kSessionStart, ack_t::REFUSED, e.what());
   }
   Keep(std::move(event.raw), false, &state);
+}
+
+void Recorder::Acknowledge(const header_t& of, const char* channel, int8_t status,
+                           const std::string& detail) {
+  ack_t ack{};
+  ack.header = stamper_.Make(of.session_id, of.round);
+  ack.channel = channel;
+  ack.status = status;
+  ack.detail = detail.substr(0, 4096);
+  if (const auto it = sessions_.find(of.session_id); it != sessions_.end()) {
+    ack.session_status = SessionStatusName(it->second->status);
+  } else if (const auto stored = store_.LoadSession(of.session_id)) {
+    ack.session_status = SessionStatusName(stored->status);
+  }
+  ack.rounds_stored = static_cast<int32_t>(store_.CountRounds(of.session_id));
+  try {
+    transport_.Publish(channels::kAck, ack);
+  } catch (const std::exception& e) {
+    spdlog::warn("recorder: cannot acknowledge {} round {} of {}: {}", channel, of.round,
+                 of.session_id, e.what());
+  }
 }
 
 void Recorder::OnRound(Event& event) {
@@ -332,6 +395,26 @@ void Recorder::OnRound(Event& event) {
   const int round = m.header.round;
   EnsureSessionRow(id, m.header, m.method);
   SessionState& state = State(id);
+  std::string refusal;
+  if (round < 1 || (!state.placeholder && round > state.num_rounds)) {
+    refusal = "round " + std::to_string(round) + " outside 1.." + std::to_string(state.num_rounds);
+  } else if (state.status != SessionStatus::kRunning &&
+             state.status != SessionStatus::kInterrupted && !store_.LoadRound(id, round)) {
+    // An interrupted designer still delivers the rounds it had not had
+    // acknowledged; a completed or aborted session takes no new round.
+    refusal = "the session is " + SessionStatusName(state.status) + "; round " +
+              std::to_string(round) + " is not stored";
+  }
+  if (!refusal.empty()) {
+    spdlog::error("recorder: ROUND {} of {} refused: {}", round, id, refusal);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++stats_.rounds_failed;
+    }
+    Acknowledge(m.header, channels::kRound, ack_t::REFUSED, refusal);
+    Keep(std::move(event.raw), false, &state);
+    return;
+  }
 
   const auto query = state.queries.find(round);
   const query_t* heard = query == state.queries.end() ? nullptr : &query->second;
@@ -348,17 +431,22 @@ void Recorder::OnRound(Event& event) {
   try {
     const SessionStore::CommitSummary summary = store_.CommitRound(record, raw);
     state.last_committed = std::max(state.last_committed, round);
-    std::lock_guard<std::mutex> lock(mutex_);
-    ++(summary.round_inserted ? stats_.rounds_committed : stats_.rounds_duplicate);
-    stats_.messages_stored += summary.messages_inserted;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++(summary.round_inserted ? stats_.rounds_committed : stats_.rounds_duplicate);
+      stats_.messages_stored += summary.messages_inserted;
+    }
+    Acknowledge(m.header, channels::kRound, ack_t::STORED, "");
   } catch (const StoreConflict& e) {
     spdlog::error("recorder: {}", e.what());
     { std::lock_guard<std::mutex> lock(mutex_); ++stats_.rounds_failed; }
     for (RawMessage& r : raw) Keep(std::move(r), false, &state);  // the messages were real
+    Acknowledge(m.header, channels::kRound, ack_t::CONFLICT, e.what());
   } catch (const InvalidArgument& e) {
     spdlog::error("recorder: round {} of {} not stored: {}", round, id, e.what());
     { std::lock_guard<std::mutex> lock(mutex_); ++stats_.rounds_failed; }
     for (RawMessage& r : raw) Keep(std::move(r), false, &state);
+    Acknowledge(m.header, channels::kRound, ack_t::REFUSED, e.what());
   }
   // Earlier rounds that never completed keep their messages, outside rounds.
   while (!state.pending.empty() && state.pending.begin()->first < round) {
@@ -380,10 +468,46 @@ void Recorder::OnSessionEnd(Event& event) {
   state.pending.clear();
   Keep(std::move(event.raw), false, &state);
   FlushUnowned();
-  store_.FinishSession(id,
-                       m.why == session_end_t::WHY_COMPLETED ? SessionStatus::kCompleted
-                                                             : SessionStatus::kAborted,
-                       m.header.utime, m.rounds_completed, m.detail);
+  SessionStatus status = m.why == session_end_t::WHY_COMPLETED     ? SessionStatus::kCompleted
+                         : m.why == session_end_t::WHY_INTERRUPTED ? SessionStatus::kInterrupted
+                                                                   : SessionStatus::kAborted;
+  if (state.status != SessionStatus::kRunning) {
+    // Re-delivered (the designer did not hear our acknowledgement), or late.
+    const bool same = state.status == status || (status == SessionStatus::kCompleted &&
+                                                 state.status == SessionStatus::kIncomplete);
+    Acknowledge(m.header, channels::kSessionEnd, same ? ack_t::STORED : ack_t::REFUSED,
+                same ? "" : "the session already ended " + SessionStatusName(state.status));
+    return;
+  }
+  std::string detail = m.detail;
+  int stored = 0;
+  if (status == SessionStatus::kCompleted) {
+    std::vector<bool> have(static_cast<size_t>(std::max(0, state.num_rounds)) + 1, false);
+    for (const RoundRecord& r : store_.LoadRounds(id)) {
+      if (r.round >= 1 && r.round <= state.num_rounds) have[static_cast<size_t>(r.round)] = true;
+    }
+    std::string missing;
+    for (int k = 1; k <= state.num_rounds; ++k) {
+      if (have[static_cast<size_t>(k)]) {
+        ++stored;
+      } else {
+        missing += (missing.empty() ? "" : ", ") + std::to_string(k);
+      }
+    }
+    if (state.placeholder || !missing.empty()) {
+      status = SessionStatus::kIncomplete;
+      detail = state.placeholder ? "its SESSION_START was never heard"
+                                 : "missing rounds: " + missing;
+      spdlog::error("recorder: session {} ended as complete but is incomplete: {}", id, detail);
+    }
+  } else {
+    stored = std::max(0, state.last_committed);
+  }
+  store_.FinishSession(id, status, m.header.utime,
+                       status == SessionStatus::kCompleted ? stored : m.rounds_completed, detail);
+  ended_by_[id] = m.header.instance;
+  state.status = status;
+  Acknowledge(m.header, channels::kSessionEnd, ack_t::STORED, "");
   sessions_.erase(id);  // late messages resume from the database
   std::lock_guard<std::mutex> lock(mutex_);
   ++stats_.sessions_finished;

@@ -12,7 +12,16 @@
 // * Messages of a round heard after its commit, rounds that never completed
 //   and heartbeats are written in batches (every flush_interval_ms, at each
 //   commit and at SESSION_END).
-// * SESSION_END marks the session finished.
+// * SESSION_END marks the session finished: completed only when every round
+//   1..num_rounds is stored (else incomplete, the missing rounds in its
+//   end_detail), aborted or interrupted as the designer says. A finished
+//   session is not relabelled by a later SESSION_END.
+// * Every SESSION_START, ROUND and SESSION_END is acknowledged on CRED_ACK
+//   (stored, conflict or refused, with why), also when re-delivered, so the
+//   designer knows what is safe and re-sends what is not (docs/protocol.md).
+//   A ROUND outside 1..num_rounds, or new for a completed, incomplete or
+//   aborted session, is refused. A SESSION_START from a new designer process reopens an
+//   interrupted or aborted session (a resumed session).
 // * Malformed, invalid or (with a session filter) foreign messages are
 //   dropped with a logged reason; the recorder keeps running. Heartbeats
 //   belong to no session and are kept whatever the filter.
@@ -38,6 +47,7 @@
 #include <vector>
 
 #include "common/session_store.h"
+#include "services/wire/heartbeat.h"
 #include "services/wire/message_validator.h"
 #include "services/wire/transport.h"
 
@@ -51,6 +61,8 @@ class Recorder {
     bool keep_raw_messages = true;
     int flush_interval_ms = 1000;  // batches of messages outside rounds
     int queue_capacity = Transport::kDefaultQueueCapacity;  // per channel
+    std::string sender = "recorder";
+    int heartbeat_period_ms = 500;  // 0: no heartbeats
   };
 
   struct Stats {
@@ -62,7 +74,7 @@ class Recorder {
     int64_t sessions_finished = 0;
     int64_t rounds_committed = 0;
     int64_t rounds_duplicate = 0;   // re-delivered, identical
-    int64_t rounds_failed = 0;      // conflicting or inconsistent with the session
+    int64_t rounds_failed = 0;      // conflicting, refused or inconsistent with the session
     int64_t store_errors = 0;       // database failures (logged)
   };
 
@@ -111,9 +123,12 @@ class Recorder {
   void OnSessionEnd(Event& event);
   void Keep(RawMessage raw, bool in_round, SessionState* state);
   void FlushUnowned();
+  void Acknowledge(const header_t& of, const char* channel, int8_t status,
+                   const std::string& detail);
 
   Transport& transport_;
   const Options options_;
+  HeaderStamper stamper_;
   MessageValidator validator_;
   std::vector<SubscriptionId> subscriptions_;
 
@@ -126,7 +141,9 @@ class Recorder {
   SessionStore store_;
   std::map<std::string, std::unique_ptr<SessionState>> sessions_;
   std::vector<RawMessage> unowned_;  // messages waiting for the next batch
+  std::map<std::string, int64_t> ended_by_;  // session → designer instance that ended it
   std::thread writer_;
+  std::unique_ptr<Heartbeater> heartbeat_;
 };
 
 }  // namespace cred

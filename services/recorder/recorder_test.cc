@@ -120,7 +120,7 @@ class Pipeline {
 
   void End(int rounds) {
     session_end_t m{};
-    m.header = stamper_.Make(session_id_, rounds - 1);
+    m.header = stamper_.Make(session_id_, rounds);
     m.why = session_end_t::WHY_COMPLETED;
     m.rounds_completed = rounds;
     transport_.Publish(channels::kSessionEnd, m);
@@ -129,6 +129,7 @@ class Pipeline {
   void Heartbeat() {
     heartbeat_t m{};
     m.header = stamper_.Make("", 0);
+    m.role = kPlannerWorkerRole;
     m.worker_id = "w1";
     m.domain = "navigation";
     m.state = heartbeat_t::STATE_IDLE;
@@ -157,6 +158,7 @@ class RecorderTest : public ::testing::Test {
   Recorder::Options RecorderOptions() const {
     Recorder::Options o;
     o.db_path = db_;
+    o.heartbeat_period_ms = 0;  // counts below are of the pipeline's messages and the acks
     return o;
   }
 
@@ -170,6 +172,7 @@ class RecorderTest : public ::testing::Test {
   std::map<int, std::vector<std::string>> ChannelsByRound(const std::string& session) const {
     std::map<int, std::vector<std::string>> by_round;
     for (const RawMessage& m : SessionStore::Open(db_).LoadMessages(session)) {
+      if (m.channel == channels::kAck) continue;  // the recorder's own, checked apart
       by_round[m.round ? *m.round : -1].push_back(m.channel);
     }
     return by_round;
@@ -186,7 +189,7 @@ TEST_F(RecorderTest, WaitForCommitsReturnsOnceTheSessionIsStoredAndTimesOutOther
   transport_.Start();
   EXPECT_FALSE(recorder.WaitForCommits(1, 0, 50));  // nothing was published
   pipeline_.Start();
-  for (int r = 0; r < 3; ++r) {
+  for (int r = 1; r <= 3; ++r) {
     pipeline_.RoundTraffic(r);
     pipeline_.Round(r);
   }
@@ -204,12 +207,14 @@ TEST_F(RecorderTest, RecordsACompleteSessionFromTheDispatchThread) {
     transport_.Start();
     pipeline_.Start();
     pipeline_.Heartbeat();
-    for (int r = 0; r < 3; ++r) {
+    for (int r = 1; r <= 3; ++r) {
       pipeline_.RoundTraffic(r);
       pipeline_.Round(r);
     }
     pipeline_.End(3);
-    constexpr int kMessages = 1 + 1 + 3 * 6 + 1;
+    // SESSION_START, a heartbeat, 3 rounds of 6, SESSION_END; and the
+    // recorder's acknowledgements of the start, the 3 rounds and the end.
+    constexpr int kMessages = 1 + 1 + 3 * 6 + 1 + 5;
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
     while (recorder.stats().messages_received < kMessages &&
            std::chrono::steady_clock::now() < deadline) {
@@ -241,28 +246,40 @@ TEST_F(RecorderTest, RecordsACompleteSessionFromTheDispatchThread) {
 
   const auto rounds = store.LoadRounds("s1");
   ASSERT_EQ(rounds.size(), 3u);
-  for (int r = 0; r < 3; ++r) {
+  for (int r = 1; r <= 3; ++r) {
     SCOPED_TRACE(r);
-    EXPECT_EQ(rounds[r].round, r);
-    EXPECT_EQ(rounds[r].answer, Pipeline::Answer(r));
-    EXPECT_EQ(rounds[r].a.features, Pipeline::A(r).features);
-    EXPECT_EQ(rounds[r].a.path, Pipeline::A(r).path);  // from the round's QUERY
-    EXPECT_EQ(rounds[r].b.states, Pipeline::B(r).states);
-    EXPECT_EQ(rounds[r].theta, Eigen::Vector2d(0.1 * r, 0.5));
-    ASSERT_TRUE(rounds[r].accuracy);
-    EXPECT_DOUBLE_EQ(*rounds[r].accuracy, 0.5 + 0.1 * r);
-    EXPECT_EQ(rounds[r].environments_evaluated, 30);
+    EXPECT_EQ(rounds[r - 1].round, r);
+    const RoundRecord& round = rounds[r - 1];
+    EXPECT_EQ(round.answer, Pipeline::Answer(r));
+    EXPECT_EQ(round.a.features, Pipeline::A(r).features);
+    EXPECT_EQ(round.a.path, Pipeline::A(r).path);  // from the round's QUERY
+    EXPECT_EQ(round.b.states, Pipeline::B(r).states);
+    EXPECT_EQ(round.theta, Eigen::Vector2d(0.1 * r, 0.5));
+    ASSERT_TRUE(round.accuracy);
+    EXPECT_DOUBLE_EQ(*round.accuracy, 0.5 + 0.1 * r);
+    EXPECT_EQ(round.environments_evaluated, 30);
   }
   // Each round's six messages are filed under it, in arrival order.
   const auto by_round = ChannelsByRound("s1");
-  for (int r = 0; r < 3; ++r) {
+  for (int r = 1; r <= 3; ++r) {
     std::vector<std::string> expected = {channels::kBelief, channels::kPlanRequest,
                                          channels::kPlanResult, channels::kQuery,
                                          channels::kPreference, channels::kRound};
-    if (r == 0) expected.insert(expected.begin(), channels::kSessionStart);
-    if (r == 2) expected.push_back(channels::kSessionEnd);
+    if (r == 3) expected.push_back(channels::kSessionEnd);
     EXPECT_EQ(by_round.at(r), expected) << "round " << r;
   }
+  EXPECT_EQ(by_round.at(0), std::vector<std::string>{channels::kSessionStart});
+  // Every SESSION_START, ROUND and SESSION_END was acknowledged as stored.
+  int acks = 0;
+  for (const RawMessage& m : store.LoadMessages("s1")) {
+    if (m.channel != channels::kAck) continue;
+    ack_t ack{};
+    ASSERT_EQ(ack.decode(m.bytes.data(), 0, static_cast<int>(m.bytes.size())),
+              static_cast<int>(m.bytes.size()));
+    EXPECT_EQ(ack.status, ack_t::STORED) << ack.channel << " " << ack.detail;
+    ++acks;
+  }
+  EXPECT_EQ(acks, 5);
   const auto heartbeats = store.LoadMessages("");
   ASSERT_EQ(heartbeats.size(), 1u);
   EXPECT_EQ(heartbeats[0].channel, channels::kHeartbeat);
@@ -273,21 +290,21 @@ TEST_F(RecorderTest, MalformedAndInvalidMessagesAreRejectedAndRecordingGoesOn) {
   pipeline_.Start();
   const char garbage[] = "definitely not an LCM message";
   transport_.Publish(channels::kRound, garbage, sizeof(garbage));
-  round_t invalid = pipeline_.RoundMessage(0);
+  round_t invalid = pipeline_.RoundMessage(1);
   invalid.answer = 0;
   transport_.Publish(channels::kRound, invalid);
-  round_t nan = pipeline_.RoundMessage(0);
+  round_t nan = pipeline_.RoundMessage(1);
   nan.belief_mean[1] = std::numeric_limits<double>::quiet_NaN();
   transport_.Publish(channels::kRound, nan);
-  pipeline_.RoundTraffic(0);
-  pipeline_.Round(0);
+  pipeline_.RoundTraffic(1);
+  pipeline_.Round(1);
   Pump(recorder);
   const Recorder::Stats stats = recorder.stats();
   EXPECT_EQ(stats.messages_rejected, 3);
   EXPECT_EQ(stats.rounds_committed, 1);
   const auto rounds = SessionStore::Open(db_).LoadRounds("s1");
   ASSERT_EQ(rounds.size(), 1u);
-  EXPECT_EQ(rounds[0].answer, 1);
+  EXPECT_EQ(rounds[0].answer, Pipeline::Answer(1));
 }
 
 TEST_F(RecorderTest, SessionFilterIgnoresOtherSessions) {
@@ -296,8 +313,8 @@ TEST_F(RecorderTest, SessionFilterIgnoresOtherSessions) {
   Recorder recorder(transport_, options);
   Pipeline other(transport_, "s2");
   other.Start();
-  other.RoundTraffic(0);
-  other.Round(0);
+  other.RoundTraffic(1);
+  other.Round(1);
   pipeline_.Start();
   Pump(recorder);
   EXPECT_EQ(recorder.stats().messages_foreign, 7);
@@ -308,22 +325,22 @@ TEST_F(RecorderTest, SessionFilterIgnoresOtherSessions) {
 }
 
 TEST_F(RecorderTest, ResumesOnAnExistingDatabase) {
-  const round_t round1 = pipeline_.RoundMessage(1);
+  const round_t round2 = pipeline_.RoundMessage(2);
   {
     Recorder first(transport_, RecorderOptions());
     pipeline_.Start();
-    pipeline_.RoundTraffic(0);
-    pipeline_.Round(0);
     pipeline_.RoundTraffic(1);
-    transport_.Publish(channels::kRound, round1);
+    pipeline_.Round(1);
+    pipeline_.RoundTraffic(2);
+    transport_.Publish(channels::kRound, round2);
     Pump(first);
   }
   Recorder second(transport_, RecorderOptions());
-  // Round 1 is delivered again (without its QUERY, which the second recorder
+  // Round 2 is delivered again (without its QUERY, which the second recorder
   // never heard), then the session goes on.
-  transport_.Publish(channels::kRound, round1);
-  pipeline_.RoundTraffic(2);
-  pipeline_.Round(2);
+  transport_.Publish(channels::kRound, round2);
+  pipeline_.RoundTraffic(3);
+  pipeline_.Round(3);
   Pump(second);
   const Recorder::Stats stats = second.stats();
   EXPECT_EQ(stats.rounds_duplicate, 1);
@@ -331,8 +348,8 @@ TEST_F(RecorderTest, ResumesOnAnExistingDatabase) {
   EXPECT_EQ(stats.rounds_failed, 0);
   const auto rounds = SessionStore::Open(db_).LoadRounds("s1");
   ASSERT_EQ(rounds.size(), 3u);
-  EXPECT_EQ(rounds[1].a.path, Pipeline::A(1).path);  // kept from the first recording
-  EXPECT_EQ(rounds[2].a.path, Pipeline::A(2).path);
+  EXPECT_EQ(rounds[1].a.path, Pipeline::A(2).path);  // kept from the first recording
+  EXPECT_EQ(rounds[2].a.path, Pipeline::A(3).path);
 }
 
 TEST_F(RecorderTest, RecorderThatMissedSessionStartUsesAPlaceholder) {
@@ -360,21 +377,21 @@ TEST_F(RecorderTest, RecorderThatMissedSessionStartUsesAPlaceholder) {
 TEST_F(RecorderTest, ConflictingRoundIsLoggedAndItsBytesKept) {
   Recorder recorder(transport_, RecorderOptions());
   pipeline_.Start();
-  pipeline_.RoundTraffic(0);
-  pipeline_.Round(0);
-  round_t conflicting = pipeline_.RoundMessage(0);
-  conflicting.answer = -1;
-  transport_.Publish(channels::kRound, conflicting);
   pipeline_.RoundTraffic(1);
   pipeline_.Round(1);
+  round_t conflicting = pipeline_.RoundMessage(1);
+  conflicting.answer = static_cast<int8_t>(-Pipeline::Answer(1));
+  transport_.Publish(channels::kRound, conflicting);
+  pipeline_.RoundTraffic(2);
+  pipeline_.Round(2);
   Pump(recorder);
   const Recorder::Stats stats = recorder.stats();
   EXPECT_EQ(stats.rounds_failed, 1);
   EXPECT_EQ(stats.rounds_committed, 2);
   SessionStore store = SessionStore::Open(db_);
-  EXPECT_EQ(store.LoadRound("s1", 0)->answer, 1);
+  EXPECT_EQ(store.LoadRound("s1", 1)->answer, -1);
   const auto by_round = ChannelsByRound("s1");
-  EXPECT_EQ(std::count(by_round.at(0).begin(), by_round.at(0).end(), channels::kRound), 2);
+  EXPECT_EQ(std::count(by_round.at(1).begin(), by_round.at(1).end(), channels::kRound), 2);
 }
 
 TEST_F(RecorderTest, WithoutRawMessagesOnlyRoundsAreStored) {
@@ -382,8 +399,8 @@ TEST_F(RecorderTest, WithoutRawMessagesOnlyRoundsAreStored) {
   options.keep_raw_messages = false;
   Recorder recorder(transport_, options);
   pipeline_.Start();
-  pipeline_.RoundTraffic(0);
-  pipeline_.Round(0);
+  pipeline_.RoundTraffic(1);
+  pipeline_.Round(1);
   Pump(recorder);
   SessionStore store = SessionStore::Open(db_);
   EXPECT_EQ(store.LoadRounds("s1").size(), 1u);
@@ -394,11 +411,11 @@ TEST_F(RecorderTest, MessagesOfAnUnfinishedRoundAreWrittenOnDestruction) {
   {
     Recorder recorder(transport_, RecorderOptions());
     pipeline_.Start();
-    pipeline_.RoundTraffic(0);  // the session dies before its ROUND
+    pipeline_.RoundTraffic(1);  // the session dies before its ROUND
     Pump(recorder);
-    EXPECT_EQ(ChannelsByRound("s1")[0].size(), 1u);  // only SESSION_START so far
+    EXPECT_EQ(ChannelsByRound("s1")[1].size(), 0u);  // nothing of the round so far
   }
-  EXPECT_EQ(ChannelsByRound("s1")[0].size(), 6u);
+  EXPECT_EQ(ChannelsByRound("s1")[1].size(), 5u);
   EXPECT_TRUE(SessionStore::Open(db_).LoadRounds("s1").empty());
 }
 

@@ -15,10 +15,12 @@ inline constexpr char kPreference[] = "CRED_PREFERENCE";        // preference_t
 inline constexpr char kHeartbeat[] = "CRED_HEARTBEAT";          // heartbeat_t
 inline constexpr char kRound[] = "CRED_ROUND";                  // round_t
 inline constexpr char kSessionEnd[] = "CRED_SESSION_END";       // session_end_t
+inline constexpr char kAck[] = "CRED_ACK";                      // ack_t
+inline constexpr char kHistory[] = "CRED_HISTORY";              // history_t
 
 // Every channel above, e.g. for the recorder and monitoring tools.
-inline constexpr std::array<const char*, 9> kAll = {
-    kSessionStart, kBelief, kPlanRequest, kPlanResult, kQuery,
-    kPreference,   kHeartbeat, kRound, kSessionEnd};
+inline constexpr std::array<const char*, 11> kAll = {
+    kSessionStart, kBelief,     kPlanRequest, kPlanResult, kQuery, kPreference,
+    kHeartbeat,    kRound,      kSessionEnd,  kAck,        kHistory};
 
 }  // namespace cred::channels

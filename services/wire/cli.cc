@@ -1,11 +1,15 @@
 #include "services/wire/cli.h"
 
+#include <cstdio>
+#include <random>
+
 #include <chrono>
 #include <ctime>
 
 #include "common/check.h"
 #include "common/domain.h"
 #include "domains/registry.h"
+#include "services/wire/messages.h"
 
 namespace cred {
 namespace {
@@ -104,7 +108,8 @@ void AddSessionFlags(CLI::App& app, SessionFlags* f) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   app.add_option("--session-id", f->session_id,
-                 "Session id (default: <domain>-<method>-s<seed>-<UTC time>)");
+                 "Session id (default: <domain>-<method>-s<seed>-<UTC time to the microsecond>-"
+                 "<random hex>, unique)");
   app.add_option("--samples", f->samples, "Belief samples S (default 1000)")
       ->check(CLI::Range(2, 20000));
   app.add_option("--diverse", f->diverse, "Diverse weights M planned per environment (default 10)")
@@ -144,11 +149,18 @@ SessionConfig SessionConfigFromFlags(const SessionFlags& f, const nlohmann::json
   }
   ResolveUserWeights(domain, &c.user);
   if (f.session_id.empty()) {
-    const std::time_t now = std::time(nullptr);
+    // Microseconds and a random part: two sessions started in the same
+    // second (or microsecond, on two hosts) still get distinct ids.
+    const int64_t utime = NowUtime();
+    const std::time_t now = static_cast<std::time_t>(utime / 1000000);
     char stamp[32];
-    std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", std::gmtime(&now));
+    std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%S", std::gmtime(&now));
+    std::random_device device;
+    char suffix[40];
+    std::snprintf(suffix, sizeof suffix, ".%06lldZ-%04x", static_cast<long long>(utime % 1000000),
+                  static_cast<unsigned>(device() & 0xffff));
     c.session_id = domain.name() + "-" + MethodName(c.generator.method) + "-s" +
-                   std::to_string(f.seed) + "-" + stamp;
+                   std::to_string(f.seed) + "-" + stamp + suffix;
   } else {
     c.session_id = f.session_id;
   }

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "common/check.h"
+#include "services/wire/channels.h"
 
 namespace cred {
 
@@ -181,7 +182,10 @@ std::string MessageValidator::Check(const session_start_t& m) const {
   CheckHeader(m.header, c, false, r);
   r.Require(!m.domain.empty(), "empty domain")
       .Require(!m.method.empty(), "empty method")
-      .Require(m.num_rounds >= 1, "num_rounds ", m.num_rounds, " < 1");
+      .Require(m.num_rounds >= 1, "num_rounds ", m.num_rounds, " < 1")
+      .Require(m.num_answers >= 0 && m.num_answers <= m.num_rounds, "num_answers ",
+               m.num_answers, " outside [0, num_rounds]");
+  CheckText(m.fingerprint, "fingerprint", c, r);
   CheckFeatureDim(m.num_features, "features", c, r);
   std::set<std::string> names(m.feature_names.begin(), m.feature_names.end());
   r.Require(names.size() == m.feature_names.size(), "feature names are not unique")
@@ -318,14 +322,21 @@ std::string MessageValidator::Check(const preference_t& m) const {
 std::string MessageValidator::Check(const heartbeat_t& m) const {
   const Context c = options();
   Reason r;
+  r.Merge("", CheckShape(m));
   r.Require(!m.header.sender.empty(), "header: empty sender")
       .Require(m.header.seq >= 0, "header: negative seq ", m.header.seq)
-      .Require(!m.worker_id.empty(), "empty worker_id")
-      .Require(!m.domain.empty(), "empty domain")
+      .Require(!m.role.empty(), "empty role")
+      .Require(m.role != kPlannerWorkerRole || !m.worker_id.empty(),
+               "a planner worker's heartbeat without worker_id")
+      .Require(m.role != kPlannerWorkerRole || !m.domain.empty(),
+               "a planner worker's heartbeat without domain")
       .Require(m.state >= heartbeat_t::STATE_IDLE && m.state <= heartbeat_t::STATE_STOPPING,
                "unknown state ", static_cast<int>(m.state))
-      .Require(m.requests_handled >= 0, "negative requests_handled");
-  CheckText(m.worker_id, "worker_id", c, r);
+      .Require(m.requests_handled >= 0, "negative requests_handled")
+      .Require(m.num_pending <= 4096, "num_pending ", m.num_pending, " above 4096");
+  for (const std::string* text : {&m.role, &m.worker_id, &m.domain, &m.fingerprint}) {
+    r.Require(text->size() <= 256, "heartbeat text field longer than 256 bytes");
+  }
   return r.text();
 }
 
@@ -358,10 +369,42 @@ std::string MessageValidator::Check(const session_end_t& m) const {
   Reason r;
   r.Merge("", CheckShape(m));
   CheckHeader(m.header, c, false, r);
-  r.Require(m.why == session_end_t::WHY_COMPLETED || m.why == session_end_t::WHY_ABORTED,
+  r.Require(m.why == session_end_t::WHY_COMPLETED || m.why == session_end_t::WHY_ABORTED ||
+                m.why == session_end_t::WHY_INTERRUPTED,
             "unknown why ", static_cast<int>(m.why))
       .Require(m.rounds_completed >= 0, "negative rounds_completed");
   CheckText(m.detail, "detail", c, r);
+  return r.text();
+}
+
+std::string MessageValidator::Check(const ack_t& m) const {
+  const Context c = options();
+  Reason r;
+  CheckHeader(m.header, c, false, r);
+  r.Require(m.channel == channels::kSessionStart || m.channel == channels::kRound ||
+                m.channel == channels::kSessionEnd,
+            "acknowledges unknown channel '", m.channel.substr(0, 64), "'")
+      .Require(m.status == ack_t::STORED || m.status == ack_t::CONFLICT ||
+                   m.status == ack_t::REFUSED,
+               "unknown status ", static_cast<int>(m.status));
+  CheckText(m.detail, "detail", c, r);
+  return r.text();
+}
+
+std::string MessageValidator::Check(const history_t& m) const {
+  const Context c = options();
+  Reason r;
+  r.Merge("", CheckShape(m));
+  CheckHeader(m.header, c, false, r);
+  r.Require(m.first_round >= 1, "first_round ", m.first_round, " < 1")
+      .Require(m.num_rounds >= 1, "num_rounds ", m.num_rounds, " < 1");
+  CheckFeatureDim(m.num_features, "features", c, r);
+  for (size_t i = 0; i < m.answers.size() && r.ok(); ++i) {
+    r.Require(m.answers[i] == 1 || m.answers[i] == -1, "answers[", i, "] is ",
+              static_cast<int>(m.answers[i]), ", neither +1 nor -1");
+  }
+  r.Require(AllFiniteRows(m.features_a) && AllFiniteRows(m.features_b),
+            "features: NaN or infinite entry");
   return r.text();
 }
 

@@ -70,6 +70,8 @@ class MessageValidator {
   std::string Check(const heartbeat_t& m) const;
   std::string Check(const round_t& m) const;
   std::string Check(const session_end_t& m) const;
+  std::string Check(const ack_t& m) const;
+  std::string Check(const history_t& m) const;
 
   // Check, and on failure log the rejection (spdlog warning) and count it.
   template <class T>

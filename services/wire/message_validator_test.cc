@@ -143,6 +143,7 @@ TEST(MessageValidatorTest, AcceptsWellFormedMessages) {
   EXPECT_EQ(v.Check(pref), "");
 
   heartbeat_t beat{};  // workers belong to no session and no round
+  beat.role = kPlannerWorkerRole;
   beat.header.sender = "w1";
   beat.worker_id = "w1";
   beat.domain = "navigation";

@@ -1,6 +1,7 @@
 #include "services/wire/messages.h"
 
 #include <chrono>
+#include <random>
 #include <utility>
 
 #include "common/check.h"
@@ -54,7 +55,19 @@ int64_t NowUtime() {
       .count();
 }
 
-HeaderStamper::HeaderStamper(std::string sender) : sender_(std::move(sender)) {
+int64_t ProcessInstance() {
+  static const int64_t instance = [] {
+    std::random_device device;
+    std::seed_seq seq{device(), device(), static_cast<unsigned>(NowUtime()),
+                      static_cast<unsigned>(NowUtime() >> 32)};
+    std::mt19937_64 engine(seq);
+    return static_cast<int64_t>(engine() >> 1);  // non-negative
+  }();
+  return instance;
+}
+
+HeaderStamper::HeaderStamper(std::string sender)
+    : sender_(std::move(sender)), instance_(ProcessInstance()) {
   CRED_CHECK_ARG(!sender_.empty(), "a header's sender must not be empty");
 }
 
@@ -65,6 +78,7 @@ header_t HeaderStamper::Make(const std::string& session_id, int32_t round) {
   header.seq = next_seq_.fetch_add(1);
   header.utime = NowUtime();
   header.sender = sender_;
+  header.instance = instance_;
   return header;
 }
 
@@ -106,7 +120,9 @@ std::string CheckShape(const query_t& m) {
 }
 
 std::string CheckShape(const preference_t&) { return ""; }
-std::string CheckShape(const heartbeat_t&) { return ""; }
+std::string CheckShape(const heartbeat_t& m) {
+  return CountMismatch("pending", m.num_pending, m.pending);
+}
 
 std::string CheckShape(const round_t& m) {
   return FirstError({CountMismatch("theta", m.theta_dim, m.theta),
@@ -116,6 +132,13 @@ std::string CheckShape(const round_t& m) {
 }
 
 std::string CheckShape(const session_end_t&) { return ""; }
+std::string CheckShape(const ack_t&) { return ""; }
+
+std::string CheckShape(const history_t& m) {
+  return FirstError({CountMismatch("answers", m.num_rounds, m.answers),
+                     MatrixMismatch("features_a", m.num_rounds, m.num_features, m.features_a),
+                     MatrixMismatch("features_b", m.num_rounds, m.num_features, m.features_b)});
+}
 
 int16_t MessageCount(size_t n, const char* what) {
   CRED_CHECK_ARG(n <= static_cast<size_t>(kMaxMessageCount),

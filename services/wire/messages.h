@@ -15,9 +15,11 @@
 #include <vector>
 
 #include "common/domain.h"
+#include "lcmtypes/cred/ack_t.hpp"
 #include "lcmtypes/cred/belief_t.hpp"
 #include "lcmtypes/cred/header_t.hpp"
 #include "lcmtypes/cred/heartbeat_t.hpp"
+#include "lcmtypes/cred/history_t.hpp"
 #include "lcmtypes/cred/plan_request_t.hpp"
 #include "lcmtypes/cred/plan_result_t.hpp"
 #include "lcmtypes/cred/preference_t.hpp"
@@ -35,19 +37,31 @@ inline constexpr int kDatagramBytes = 65000;
 // Array counts in the CRED types are int16_t.
 inline constexpr int kMaxMessageCount = 32767;
 
+// The roles services announce in their heartbeats (heartbeat_t::role).
+inline constexpr char kPlannerWorkerRole[] = "planner-worker";
+inline constexpr char kBeliefSamplerRole[] = "belief-sampler";
+inline constexpr char kPreferenceCollectorRole[] = "preference-collector";
+inline constexpr char kRecorderRole[] = "recorder";
+
 // Microseconds since the Unix epoch (the LCM convention for utime).
 int64_t NowUtime();
 
+// A random number for this process (drawn once), so receivers can tell a
+// restarted process from the one before it under the same name.
+int64_t ProcessInstance();
+
 // Makes headers for one sender: seq counts up from 0, utime is the current
-// time. Thread-safe.
+// time, instance is ProcessInstance(). Thread-safe.
 class HeaderStamper {
  public:
   explicit HeaderStamper(std::string sender);
   header_t Make(const std::string& session_id, int32_t round);
   const std::string& sender() const { return sender_; }
+  int64_t instance() const { return instance_; }
 
  private:
   std::string sender_;
+  int64_t instance_;
   std::atomic<int64_t> next_seq_{0};
 };
 
@@ -64,6 +78,8 @@ std::string CheckShape(const preference_t& message);
 std::string CheckShape(const heartbeat_t& message);
 std::string CheckShape(const round_t& message);
 std::string CheckShape(const session_end_t& message);
+std::string CheckShape(const ack_t& message);
+std::string CheckShape(const history_t& message);
 
 // n as an array count; throws InvalidArgument naming `what` when n exceeds
 // kMaxMessageCount.
