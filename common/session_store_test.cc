@@ -158,6 +158,57 @@ TEST_F(SessionStoreTest, OpenCreatesTheSchemaInWalMode) {
   EXPECT_TRUE(SessionStore::Open(Path()).LoadSession("s1").has_value());
 }
 
+// A file written by schema version 1 (statuses running, completed, aborted
+// only) opens, keeps its sessions and rounds, and takes the new statuses.
+TEST_F(SessionStoreTest, VersionOneFilesAreMigratedOnOpen) {
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(Path().c_str(), &db), SQLITE_OK);
+    const char* v1 = R"sql(
+      CREATE TABLE schema_version (version INTEGER NOT NULL);
+      INSERT INTO schema_version VALUES (1);
+      CREATE TABLE sessions (id TEXT PRIMARY KEY, placeholder INTEGER NOT NULL CHECK (placeholder IN (0, 1)),
+        domain TEXT NOT NULL, method TEXT NOT NULL, seed INTEGER NOT NULL, config TEXT NOT NULL,
+        feature_names TEXT NOT NULL, theta_dim INTEGER NOT NULL, num_rounds INTEGER NOT NULL,
+        true_w TEXT, started_utime INTEGER NOT NULL, finished_utime INTEGER,
+        status TEXT NOT NULL CHECK (status IN ('running', 'completed', 'aborted')),
+        rounds_completed INTEGER, end_detail TEXT NOT NULL DEFAULT '');
+      INSERT INTO sessions VALUES ('old', 0, 'navigation', 'CRED', 1, '{}', '["a","b"]', 2, 3,
+        NULL, 100, NULL, 'running', NULL, '');)sql";
+    char* error = nullptr;
+    ASSERT_EQ(sqlite3_exec(db, v1, nullptr, nullptr, &error), SQLITE_OK) << error;
+    sqlite3_close(db);
+  }
+  SessionStore store = SessionStore::Open(Path());
+  EXPECT_EQ(QueryText(Path(), "SELECT version FROM schema_version"), "2");
+  const auto old = store.LoadSession("old");
+  ASSERT_TRUE(old.has_value());
+  EXPECT_EQ(old->feature_names, (std::vector<std::string>{"a", "b"}));
+  store.FinishSession("old", SessionStatus::kInterrupted, 200, 1, "interrupted by SIGINT");
+  EXPECT_EQ(store.LoadSession("old")->status, SessionStatus::kInterrupted);
+  EXPECT_EQ(store.CheckIntegrity(), "ok");
+}
+
+TEST_F(SessionStoreTest, InterruptedAndAbortedSessionsReopenCompletedOnesDoNot) {
+  SessionStore store = SessionStore::Open(Path());
+  store.UpsertSession(Session());
+  EXPECT_FALSE(store.ReopenSession("s1"));  // running
+  store.FinishSession("s1", SessionStatus::kInterrupted, 9, 0, "SIGINT");
+  EXPECT_TRUE(store.ReopenSession("s1"));
+  const auto reopened = store.LoadSession("s1");
+  EXPECT_EQ(reopened->status, SessionStatus::kRunning);
+  EXPECT_FALSE(reopened->finished_utime.has_value());
+  EXPECT_EQ(reopened->end_detail, "");
+  store.FinishSession("s1", SessionStatus::kAborted, 9, 0, "no belief");
+  EXPECT_TRUE(store.ReopenSession("s1"));
+  store.FinishSession("s1", SessionStatus::kCompleted, 9, 3, "");
+  EXPECT_FALSE(store.ReopenSession("s1"));
+  EXPECT_EQ(store.LoadSession("s1")->status, SessionStatus::kCompleted);
+  store.FinishSession("s1", SessionStatus::kIncomplete, 9, 2, "missing rounds: 3");
+  EXPECT_EQ(store.LoadSession("s1")->status, SessionStatus::kIncomplete);
+  EXPECT_EQ(store.CountRounds("s1"), 0);
+}
+
 TEST_F(SessionStoreTest, OpenFailuresNameThePath) {
   const auto expect_error_naming = [](const std::string& path) {
     try {

@@ -1,27 +1,41 @@
 #!/usr/bin/env bash
 # Starts a CRED session as separate processes on this host, as a launch file
-# lists them (default deploy/one-host.launch), waits for the designer (the
-# last line) to finish, then stops every other process cleanly (SIGTERM, and
-# SIGKILL after a grace period). Ctrl-C stops them all.
+# lists them (default deploy/one-host.launch), supervises them until the
+# designer (the last line) finishes, then stops every other process cleanly
+# (SIGTERM, and SIGKILL after a grace period).
 #
 #   deploy/launch.sh [--workers W] [--db FILE] [--url URL] [--launch FILE]
-#                    [--logs DIR] [-- CRED_RUN_ARGS...]
+#                    [--logs DIR] [--no-restart] [-- CRED_RUN_ARGS...]
+#
+# A service that dies is restarted with the same arguments, after 0.5 s and
+# then twice as long each time it dies again within 30 s (at most 10 s); a
+# designer killed by a signal other than SIGINT/SIGTERM is restarted with
+# --resume DB --session ID, so the session goes on where it was
+# (docs/protocol.md). --no-restart turns this off. Ctrl-C (or SIGTERM) reaches
+# the designer, which marks the session interrupted; `cred run --resume DB`
+# continues it. The launcher's exit status is the designer's.
 #
 # CRED_RUN_ARGS go to `cred run` (e.g. --rounds 10 --method CRED --seed 3);
 # the domain flags among them (--domain, --map, --start, --goal,
 # --terrain-set, --segments, --domain-config) go to the planner workers too.
-# Environment: CRED_BUILD_DIR (default build/). udpm needs a multicast route;
-# see docs/pipeline.md ("Multi-process sessions").
+# Without --session-id the launcher picks a unique one (needed to resume).
+# --logs DIR sends each service's output to DIR/NAME.log; the designer's
+# progress always goes to the terminal.
+# The default URL is host-only (ttl=0); a lab network needs --url with ttl=1
+# (docs/deploy.md). Environment: CRED_BUILD_DIR (default build/). udpm needs a
+# multicast route; see docs/pipeline.md ("Multi-process sessions").
 set -euo pipefail
 
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 BIN=${CRED_BUILD_DIR:-$repo/build}
 WORKERS=2
 DB=cred-session.db
-URL='udpm://239.255.76.67:7667?ttl=1'
+URL='udpm://239.255.76.67:7667?ttl=0'
 launch_file=$repo/deploy/one-host.launch
 logs=""
+supervise=1
 die() { printf 'launch: error: %s\n' "$*" >&2; exit 2; }
+say() { printf 'launch: %s\n' "$*"; }
 
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -30,7 +44,8 @@ while [ $# -gt 0 ]; do
     --url) URL=${2:?}; shift 2 ;;
     --launch) launch_file=${2:?}; shift 2 ;;
     --logs) logs=${2:?}; shift 2 ;;
-    -h|--help) sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --no-restart) supervise=0; shift ;;
+    -h|--help) sed -n '2,26p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     --) shift; break ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
@@ -40,30 +55,41 @@ done
 [ -x "$BIN/tools/cred" ] || die "no build in $BIN (run deploy/setup.sh, or set CRED_BUILD_DIR)"
 RUN_ARGS=("$@")
 DOMAIN_ARGS=()
+SESSION_ID=""
 for ((k = 0; k < ${#RUN_ARGS[@]}; k++)); do
   case "${RUN_ARGS[k]}" in
     --domain|--map|--start|--goal|--terrain-set|--segments|--domain-config)
       DOMAIN_ARGS+=("${RUN_ARGS[k]}" "${RUN_ARGS[k + 1]:-}"); k=$((k + 1)) ;;
+    --session-id) SESSION_ID=${RUN_ARGS[k + 1]:-}; k=$((k + 1)) ;;
+    --resume) die "resume a session with: cred run --resume DB (after starting the services), or rerun this launcher with the same --session-id" ;;
   esac
 done
+if [ -z "$SESSION_ID" ]; then
+  SESSION_ID=launch-$(date -u +%Y%m%dT%H%M%S)-$(od -An -N3 -tx1 /dev/urandom | tr -d ' \n')
+  RUN_ARGS+=(--session-id "$SESSION_ID")
+fi
 [ -n "$logs" ] && mkdir -p "$logs"
 
-pids=()
+declare -A pid_of argv_of extra_of started_at backoff_of
 names=()
 cleanup() {
   local pid
-  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
+  local name live=()
+  for name in "${names[@]}"; do [ "${pid_of[$name]}" != 0 ] && live+=("${pid_of[$name]}"); done
+  for pid in "${live[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
   for _ in $(seq 50); do
     local alive=0
-    for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
+    for pid in "${live[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
     [ $alive = 0 ] && break
     sleep 0.1
   done
-  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
+  for pid in "${live[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
   wait 2>/dev/null || true
 }
 trap cleanup EXIT
-trap 'exit 130' INT TERM
+interrupted=""
+trap 'interrupted=INT' INT
+trap 'interrupted=TERM' TERM
 
 # Expands one launch-file line into words, with the variables above.
 expand() {
@@ -79,11 +105,27 @@ expand() {
   printf '%s\0' "${out[@]}"
 }
 
+run() {  # NAME: (re)starts NAME with its argv; the designer in the foreground process group
+  local name=$1
+  local -a argv
+  eval "argv=(${argv_of[$name]} ${extra_of[$name]:-})"
+  # The designer's progress goes to the terminal; the services' to their logs.
+  if [ -n "$logs" ] && [ "$name" != "${designer:-}" ]; then
+    "${argv[@]}" >>"$logs/$name.log" 2>&1 &
+  else
+    "${argv[@]}" &
+  fi
+  pid_of[$name]=$!
+  started_at[$name]=$SECONDS
+}
+
 start() {  # NAME ARGV...
   local name=$1; shift
-  if [ -n "$logs" ]; then "$@" >"$logs/$name.log" 2>&1 & else "$@" & fi
-  pids+=($!); names+=("$name")
-  printf 'launch: started %-16s pid %d\n' "$name" "$!"
+  argv_of[$name]=$(printf '%q ' "$@")
+  backoff_of[$name]=0.5
+  names+=("$name")
+  run "$name"
+  say "started $(printf '%-16s' "$name") pid ${pid_of[$name]}"
 }
 
 mapfile -t lines < <(grep -Ev '^\s*(#|$)' "$launch_file")
@@ -102,16 +144,53 @@ for ((n = 0; n < last; n++)); do
   fi
 done
 
-# The last process is the designer: it runs in the foreground; its exit
-# status is the session's.
-read -r name rest <<<"${lines[last]}"
+# The last process is the designer; its exit status is the session's.
+read -r designer rest <<<"${lines[last]}"
 mapfile -d '' -t argv < <(expand "$rest" 0)
-printf 'launch: running %s: %s\n' "$name" "${argv[*]}"
-set +e
-"${argv[@]}"
-status=$?
-set -e
-printf 'launch: %s exited with status %d; stopping the other processes\n' "$name" "$status"
-# The recorder may still be committing the last round the designer published.
-sleep 1
+say "running $designer (session $SESSION_ID): ${argv[*]}"
+start "$designer" "${argv[@]}"
+
+status=""
+while [ -z "$status" ]; do
+  sleep 0.2 || true
+  if [ -n "$interrupted" ]; then
+    say "SIG$interrupted: the designer marks session $SESSION_ID interrupted"
+    kill -INT "${pid_of[$designer]}" 2>/dev/null || true
+    interrupted=""
+  fi
+  for name in "${names[@]}"; do
+    pid=${pid_of[$name]}
+    [ "$pid" = 0 ] && continue  # died, not restarted
+    kill -0 "$pid" 2>/dev/null && continue
+    set +e
+    wait "$pid"
+    code=$?
+    set -e
+    if [ "$name" = "$designer" ]; then
+      # Killed by a signal other than SIGINT/SIGTERM: resume where it was.
+      if [ $supervise = 1 ] && [ $code -gt 128 ] && [ $code -ne 130 ] && [ $code -ne 143 ]; then
+        say "$name died (status $code); resuming session $SESSION_ID from $DB"
+        extra_of[$name]="--resume $(printf '%q' "$DB") --session $(printf '%q' "$SESSION_ID")"
+        sleep 0.5
+        run "$name"
+        continue
+      fi
+      status=$code
+      break
+    fi
+    if [ $supervise = 0 ]; then
+      say "$name exited (status $code); not restarted (--no-restart)"
+      pid_of[$name]=0
+      continue
+    fi
+    # Back-off: doubles while it keeps dying within 30 s of its start.
+    if [ $((SECONDS - started_at[$name])) -ge 30 ]; then backoff_of[$name]=0.5; fi
+    say "$name exited (status $code); restarting in ${backoff_of[$name]} s"
+    sleep "${backoff_of[$name]}"
+    backoff_of[$name]=$(awk "BEGIN {b = ${backoff_of[$name]} * 2; print (b > 10 ? 10 : b)}")
+    run "$name"
+    say "restarted $(printf '%-14s' "$name") pid ${pid_of[$name]}"
+  done
+done
+say "$designer exited with status $status; stopping the other processes"
 exit "$status"

@@ -17,7 +17,7 @@
 #   --keep DIR       keep every trial's database and logs in DIR
 #
 # Prints one line per trial and a summary "N passed, M failed"; exits 1 when a
-# trial failed. The figures of the closing notes come from --trials 20 / 50.
+# trial failed. QUIET= (empty) in the environment shows the designer's info log. The figures of the closing notes come from --trials 20 / 50.
 set -uo pipefail
 
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -44,7 +44,8 @@ command -v iptables >/dev/null || { echo "fault_injection: needs iptables" >&2; 
 
 URL='udpm://239.255.76.67:7667?ttl=0'
 SEED=7
-DEADLINE=5  # seconds: the abort trials wait for it
+DEADLINE=5        # seconds: the abort and mistake trials wait for it
+LOSS_DEADLINE=60  # the default: under loss only a dead service should end a session
 work=$(mktemp -d)
 trap 'stop_all; rm -rf "$work"' EXIT
 passed=0
@@ -87,6 +88,7 @@ new_trial() {  # NAME
   session=$trial
   d_workers=2
   d_rounds=$rounds
+  d_deadline=$DEADLINE
 }
 
 # The services of a session (not the designer), as deploy/one-host.launch has them.
@@ -100,7 +102,7 @@ start_services() {  # [EXTRA WORKER ARGS...]
 
 designer_args() {
   echo --transport udpm --lcm-url "$URL" --workers "$d_workers" --rounds "$d_rounds" --seed "$SEED" \
-    --session-id "$session" --deadline-s "$DEADLINE" --quiet
+    --session-id "$session" --deadline-s "$d_deadline" ${QUIET---quiet}
 }
 
 start_designer() {  # [EXTRA ARGS...]
@@ -185,6 +187,7 @@ if want loss; then
         --probability "$p" -j DROP || { fail "iptables failed"; continue; }
       start_services
       t0=$(date +%s%N)
+      d_deadline=$LOSS_DEADLINE
       start_designer
       wait_designer 300
       ms=$(( ($(date +%s%N) - t0) / 1000000 ))

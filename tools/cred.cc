@@ -10,6 +10,7 @@
 
 #include <atomic>
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <ctime>
 #include <fstream>
@@ -78,6 +79,9 @@ struct RunFlags {
 class TerminationWatch {
  public:
   TerminationWatch() {
+    // A shell starts background jobs with SIGINT ignored; take it anyway.
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
     sigemptyset(&set_);
     sigaddset(&set_, SIGINT);
     sigaddset(&set_, SIGTERM);
@@ -239,7 +243,7 @@ int Run(const RunFlags& flags, TerminationWatch* termination_watch) {
   designer_options.deadline_ms = deadline_ms;
   designer_options.answer_timeout_ms = static_cast<int>(flags.answer_timeout_s * 1000);
   designer_options.retry_ms = flags.retry_ms;
-  designer_options.max_retry_ms = std::max(flags.retry_ms, 2000);
+  designer_options.max_retry_ms = std::max(flags.retry_ms, 1000);
   designer_options.require_recorder = !flags.no_recorder;
   designer_options.resume = resumed_rounds;
   Designer designer(transport, *domain, backend, designer_options, PrintRound);
@@ -377,7 +381,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 86400.0));
   run_cmd->add_option("--retry-ms", run.retry_ms,
-                      "First re-send of a message that was not answered (doubling up to 2 s)")
+                      "First re-send of a message that was not answered (doubling up to 1 s)")
       ->capture_default_str()
       ->check(CLI::Range(10, 60000));
   run_cmd->add_flag("--no-recorder", run.no_recorder,

@@ -104,6 +104,7 @@ void BeliefSamplerService::OnSessionStart(const session_start_t& start) {
 
 void BeliefSamplerService::OnQuery(const query_t& query) {
   std::lock_guard<std::mutex> lock(mutex_);
+  if (session_id_.empty()) return;  // joining late: the next SESSION_START announces the session
   const int next_round = static_cast<int>(answers_.size()) + 1;
   if (query.header.session_id == session_id_ && query.header.round >= 1 &&
       query.header.round < next_round) {
@@ -122,6 +123,7 @@ void BeliefSamplerService::OnQuery(const query_t& query) {
 
 void BeliefSamplerService::OnPreference(const preference_t& preference) {
   std::lock_guard<std::mutex> lock(mutex_);
+  if (session_id_.empty()) return;  // joining late: the designer re-sends what we need
   const int next_round = static_cast<int>(answers_.size()) + 1;
   if (preference.header.session_id == session_id_ && preference.header.round < next_round &&
       preference.header.round >= 1) {

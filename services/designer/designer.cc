@@ -112,6 +112,7 @@ void Designer::SetPhase(Phase phase) {
   last_resend_ = now;
   last_report_ = now;
   resends_ = 0;
+  announcements_ = 0;
   cv_.notify_all();
 }
 
@@ -267,6 +268,7 @@ void Designer::OnPreference(const preference_t& preference) {
   // Progress: the wait is now for the belief after this answer.
   phase_since_ = Clock::now();
   resends_ = 0;
+  announcements_ = 0;
   if (pending_belief_) {
     const belief_t belief = std::move(*pending_belief_);
     pending_belief_.reset();
@@ -528,9 +530,10 @@ void Designer::Watchdog() {
     // SESSION_START all session long; faster while a belief or the recorder is awaited.
     const bool eager = phase_ == Phase::kStarting || phase_ == Phase::kBelief ||
                        (phase_ == Phase::kAnswer && answer_.has_value());
-    if (since(last_announce_) >= ms(eager ? RetryInterval(resends_) : options_.announce_period_ms)) {
+    if (since(last_announce_) >=
+        ms(eager ? RetryInterval(announcements_) : options_.announce_period_ms)) {
       last_announce_ = now;
-      if (eager) ++resends_;
+      if (eager) ++announcements_;
       const session_start_t m = AnnouncementLocked();
       sends.emplace_back("announce", [this, m] { transport_.Publish(channels::kSessionStart, m); });
     }

@@ -60,7 +60,7 @@ class Designer {
     // A message waited for is re-sent after retry_ms, then after twice as
     // long, up to max_retry_ms between re-sends.
     int retry_ms = 100;
-    int max_retry_ms = 2000;
+    int max_retry_ms = 1000;
     // SESSION_START is re-published at least this often for the whole
     // session, so restarted services rejoin.
     int announce_period_ms = 1000;
@@ -179,7 +179,8 @@ class Designer {
   // Re-send bookkeeping.
   Clock::time_point last_announce_;
   Clock::time_point last_resend_;
-  int resends_ = 0;
+  int resends_ = 0;       // of the open QUERY or the SESSION_END, this phase
+  int announcements_ = 0; // eager SESSION_STARTs, this phase
   Clock::time_point last_history_;
   Clock::time_point last_report_;
   std::map<std::string, Clock::time_point> heard_role_;  // role → last heartbeat

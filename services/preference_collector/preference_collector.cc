@@ -93,6 +93,12 @@ void PreferenceCollector::OnSessionStart(const session_start_t& start) {
 
 void PreferenceCollector::OnQuery(const query_t& query) {
   std::lock_guard<std::mutex> lock(mutex_);
+  if (session_id_.empty()) {
+    // Joining late (or restarted): the next SESSION_START announces the session.
+    spdlog::debug("{}: QUERY of session '{}' before its SESSION_START", options_.sender,
+                  query.header.session_id);
+    return;
+  }
   if (query.header.session_id == session_id_ && query.header.round <= last_round_answered_ &&
       query.header.round >= 1) {
     // A re-sent query: our answer may have been lost. Repeat it; a round

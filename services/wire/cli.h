@@ -28,8 +28,9 @@ struct TransportFlags {
 };
 void AddTransportFlags(CLI::App& app, TransportFlags* flags, const std::string& default_help);
 
-// The LCM URL for multi-process sessions on one host or a lab network.
-inline constexpr char kDefaultUdpmUrl[] = "udpm://239.255.76.67:7667?ttl=1";
+// The LCM URL for multi-process sessions: host-only (ttl=0), so a session
+// stays off the lab network unless a deployment asks for ttl=1 (docs/deploy.md).
+inline constexpr char kDefaultUdpmUrl[] = "udpm://239.255.76.67:7667?ttl=0";
 
 struct SessionFlags {
   std::string method = "CRED";
