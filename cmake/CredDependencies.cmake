@@ -19,6 +19,9 @@ pkg_check_modules(GLIB QUIET glib-2.0)
 cred_require(GLIB_FOUND libglib2.0-dev "glib-2.0 (needed by LCM's pkg-config file)")
 pkg_check_modules(LCM QUIET IMPORTED_TARGET lcm)
 cred_require(LCM_FOUND liblcm-dev "LCM (pkg-config module 'lcm')")
+# libsodium: the HMAC-SHA-256 that authenticates the messages of a session.
+pkg_check_modules(SODIUM QUIET IMPORTED_TARGET libsodium)
+cred_require(SODIUM_FOUND libsodium-dev "libsodium (pkg-config module 'libsodium')")
 find_program(LCM_GEN lcm-gen)
 cred_require(LCM_GEN liblcm-bin "lcm-gen")
 

@@ -1,8 +1,8 @@
 #include "common/domain_fingerprint.h"
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <cmath>
 #include <cstring>
 
 namespace cred {

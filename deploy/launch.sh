@@ -4,8 +4,14 @@
 # designer (the last line) finishes, then stops every other process cleanly
 # (SIGTERM, and SIGKILL after a grace period).
 #
-#   deploy/launch.sh [--workers W] [--db FILE] [--url URL] [--launch FILE]
-#                    [--logs DIR] [--no-restart] [-- CRED_RUN_ARGS...]
+#   deploy/launch.sh [--workers W] [--db FILE] [--url URL] [--key-file FILE]
+#                    [--launch FILE] [--logs DIR] [--no-restart] [-- CRED_RUN_ARGS...]
+#   deploy/launch.sh --resume [--session ID] [--db FILE] [...]
+#
+# --resume continues an interrupted or aborted session of --db (the newest
+# unfinished one, or --session ID) at its next round, after everything died
+# (a power cut): the services start again, the workers with the session's own
+# domain config, and the designer runs `cred run --resume`.
 #
 # A service that dies is restarted with the same arguments, after 0.5 s and
 # then twice as long each time it dies again within 30 s (at most 10 s); a
@@ -19,6 +25,9 @@
 # the domain flags among them (--domain, --map, --start, --goal,
 # --terrain-set, --segments, --domain-config) go to the planner workers too.
 # Without --session-id the launcher picks a unique one (needed to resume).
+# Every process signs its messages with a session key (docs/security.md):
+# --key-file FILE, or a new random one the launcher writes with mode 0600 and
+# removes at the end.
 # --logs DIR sends each service's output to DIR/NAME.log; the designer's
 # progress always goes to the terminal.
 # The default URL is host-only (ttl=0); a lab network needs --url with ttl=1
@@ -33,7 +42,10 @@ DB=cred-session.db
 URL='udpm://239.255.76.67:7667?ttl=0'
 launch_file=$repo/deploy/one-host.launch
 logs=""
+KEY=""
 supervise=1
+resume=0
+resume_session=""
 die() { printf 'launch: error: %s\n' "$*" >&2; exit 2; }
 say() { printf 'launch: %s\n' "$*"; }
 
@@ -43,9 +55,12 @@ while [ $# -gt 0 ]; do
     --db) DB=${2:?}; shift 2 ;;
     --url) URL=${2:?}; shift 2 ;;
     --launch) launch_file=${2:?}; shift 2 ;;
+    --key-file) KEY=${2:?}; shift 2 ;;
     --logs) logs=${2:?}; shift 2 ;;
     --no-restart) supervise=0; shift ;;
-    -h|--help) sed -n '2,26p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --resume) resume=1; shift ;;
+    --session) resume_session=${2:?}; shift 2 ;;
+    -h|--help) sed -n '2,35p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     --) shift; break ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
@@ -64,11 +79,35 @@ for ((k = 0; k < ${#RUN_ARGS[@]}; k++)); do
     --resume) die "resume a session with: cred run --resume DB (after starting the services), or rerun this launcher with the same --session-id" ;;
   esac
 done
-if [ -z "$SESSION_ID" ]; then
+# Reads wait for the recorder's transactions rather than fail.
+sqlite3() { command sqlite3 -cmd '.timeout 10000' "$@"; }
+sql_quote() { printf "'%s'" "${1//\'/\'\'}"; }
+if [ $resume = 1 ]; then
+  [ -r "$DB" ] || die "--resume: cannot read the session database $DB (--db)"
+  command -v sqlite3 >/dev/null || die "--resume needs the sqlite3 command (Debian package sqlite3)"
+  [ -z "$SESSION_ID" ] || die "--resume takes --session ID, not --session-id"
+  if [ -z "$resume_session" ]; then
+    resume_session=$(sqlite3 "$DB" "select id from sessions where status != 'completed' and
+      placeholder = 0 order by started_utime desc limit 1")
+    [ -n "$resume_session" ] || die "--resume: $DB holds no unfinished session"
+  fi
+  domain=$(sqlite3 "$DB" "select json_extract(config, '\$.domain') from sessions where id =
+    $(sql_quote "$resume_session")")
+  [ -n "$domain" ] || die "--resume: $DB holds no session '$resume_session'"
+  SESSION_ID=$resume_session
+  DOMAIN_ARGS=(--domain-config "$domain")
+elif [ -z "$SESSION_ID" ]; then
   SESSION_ID=launch-$(date -u +%Y%m%dT%H%M%S)-$(od -An -N3 -tx1 /dev/urandom | tr -d ' \n')
   RUN_ARGS+=(--session-id "$SESSION_ID")
 fi
 [ -n "$logs" ] && mkdir -p "$logs"
+key_dir=""
+if [ -z "$KEY" ]; then
+  key_dir=$(mktemp -d)
+  KEY=$key_dir/session.key
+  (umask 077 && head -c 32 /dev/urandom >"$KEY") || die "cannot write a session key in $key_dir"
+fi
+[ -r "$KEY" ] || die "cannot read the key file $KEY"
 
 declare -A pid_of argv_of extra_of started_at backoff_of
 names=()
@@ -85,6 +124,7 @@ cleanup() {
   done
   for pid in "${live[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
   wait 2>/dev/null || true
+  [ -n "${key_dir:-}" ] && rm -rf "$key_dir"
 }
 trap cleanup EXIT
 interrupted=""
@@ -99,6 +139,7 @@ expand() {
       '${DOMAIN_ARGS}') out+=("${DOMAIN_ARGS[@]}") ;;
       '${RUN_ARGS}') out+=("${RUN_ARGS[@]}") ;;
       *) word=${word//'${BIN}'/$BIN}; word=${word//'${URL}'/$URL}; word=${word//'${DB}'/$DB}
+         word=${word//'${KEY}'/$KEY}
          word=${word//'${WORKERS}'/$WORKERS}; word=${word//'${I}'/$2}; out+=("$word") ;;
     esac
   done
@@ -148,6 +189,7 @@ done
 read -r designer rest <<<"${lines[last]}"
 mapfile -d '' -t argv < <(expand "$rest" 0)
 say "running $designer (session $SESSION_ID): ${argv[*]}"
+[ $resume = 1 ] && extra_of[$designer]="--resume $(printf '%q' "$DB") --session $(printf '%q' "$SESSION_ID")"
 start "$designer" "${argv[@]}"
 
 status=""
@@ -169,8 +211,12 @@ while [ -z "$status" ]; do
     if [ "$name" = "$designer" ]; then
       # Killed by a signal other than SIGINT/SIGTERM: resume where it was.
       if [ $supervise = 1 ] && [ $code -gt 128 ] && [ $code -ne 130 ] && [ $code -ne 143 ]; then
-        say "$name died (status $code); resuming session $SESSION_ID from $DB"
-        extra_of[$name]="--resume $(printf '%q' "$DB") --session $(printf '%q' "$SESSION_ID")"
+        if [ "$(sqlite3 "$DB" "select count(*) from sessions where id = $(sql_quote "$SESSION_ID")" 2>/dev/null)" = 1 ]; then
+          say "$name died (status $code); resuming session $SESSION_ID from $DB"
+          extra_of[$name]="--resume $(printf '%q' "$DB") --session $(printf '%q' "$SESSION_ID")"
+        else
+          say "$name died (status $code) before session $SESSION_ID was stored; starting it again"
+        fi
         sleep 0.5
         run "$name"
         continue

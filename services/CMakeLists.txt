@@ -4,7 +4,7 @@
 # (not *_test.cc / *_bench.cc / main.cc) is part of that folder's library.
 
 cred_add_library(cred_wire ${CMAKE_CURRENT_SOURCE_DIR}/wire
-  DEPS cred_common cred_domains cred_lcmtypes PkgConfig::LCM spdlog::spdlog
+  DEPS cred_common cred_domains cred_lcmtypes PkgConfig::LCM PkgConfig::SODIUM spdlog::spdlog
        nlohmann_json::nlohmann_json CLI11::CLI11 Threads::Threads
   TEST_DEPS GTest::gmock)
 

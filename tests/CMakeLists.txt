@@ -43,3 +43,7 @@ set_tests_properties(cred_fault_injection_test PROPERTIES TIMEOUT 900 SKIP_RETUR
 add_test(NAME cred_two_hosts_test
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/two_hosts_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(cred_two_hosts_test PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+
+# cred-forger: the stranger of the fault suite's "forged" trial (tests/forger.cc).
+add_executable(cred-forger forger.cc)
+target_link_libraries(cred-forger PRIVATE cred_wire CLI11::CLI11)

@@ -2,9 +2,10 @@
 // it to tell a worker loaded with another map, model or option from one that
 // loaded the same domain (docs/protocol.md).
 
+#include "common/domain_fingerprint.h"
+
 #include <gtest/gtest.h>
 
-#include "common/domain_fingerprint.h"
 #include "domains/registry.h"
 
 namespace cred {

@@ -13,20 +13,19 @@
 #   --trials N       trials per fault kind (default 1: the CI size)
 #   --rounds R       rounds per session (default 8)
 #   --loss LIST      loss probabilities to try (default 0.01,0.05,0.20)
-#   --only LIST      fault kinds to run: loss,kill,abort,mistakes (default all)
+#   --only LIST      fault kinds to run: loss,kill,abort,mistakes,forged (default all)
 #   --keep DIR       keep every trial's database and logs in DIR
 #
 # Prints one line per trial and a summary "N passed, M failed"; exits 1 when a
 # trial failed. QUIET= (empty) in the environment shows the designer's info log. The figures of the closing notes come from --trials 20 / 50.
 set -uo pipefail
 
-repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${1:?usage: fault_injection.sh BUILD_DIR [options]}
 shift
 trials=1
 rounds=8
 losses=0.01,0.05,0.20
-only=loss,kill,abort,mistakes
+only=loss,kill,abort,mistakes,forged
 keep=""
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -89,19 +88,23 @@ new_trial() {  # NAME
   d_workers=2
   d_rounds=$rounds
   d_deadline=$DEADLINE
+  key_args=()
 }
 
 # The services of a session (not the designer), as deploy/one-host.launch has them.
 start_services() {  # [EXTRA WORKER ARGS...]
-  start recorder "$build/services/cred-recorder" --lcm-url "$URL" --db "$db"
-  start sampler "$build/services/cred-belief-sampler" --lcm-url "$URL"
-  start collector "$build/services/cred-preference-collector" --lcm-url "$URL"
-  start worker-0 "$build/services/cred-planner-worker" --lcm-url "$URL" --worker-id worker-0 "$@"
-  start worker-1 "$build/services/cred-planner-worker" --lcm-url "$URL" --worker-id worker-1 "$@"
+  start recorder "$build/services/cred-recorder" --lcm-url "$URL" "${key_args[@]}" --db "$db"
+  start sampler "$build/services/cred-belief-sampler" --lcm-url "$URL" "${key_args[@]}"
+  start collector "$build/services/cred-preference-collector" --lcm-url "$URL" "${key_args[@]}"
+  start worker-0 "$build/services/cred-planner-worker" --lcm-url "$URL" "${key_args[@]}" \
+    --worker-id worker-0 "$@"
+  start worker-1 "$build/services/cred-planner-worker" --lcm-url "$URL" "${key_args[@]}" \
+    --worker-id worker-1 "$@"
 }
 
 designer_args() {
-  echo --transport udpm --lcm-url "$URL" --workers "$d_workers" --rounds "$d_rounds" --seed "$SEED" \
+  echo --transport udpm --lcm-url "$URL" "${key_args[@]}" --workers "$d_workers" \
+    --rounds "$d_rounds" --seed "$SEED" \
     --session-id "$session" --deadline-s "$d_deadline" ${QUIET---quiet}
 }
 
@@ -122,6 +125,10 @@ wait_designer() {  # TIMEOUT_S: sets designer_status (-1 on timeout)
     waited=$((waited + 1))
   done
 }
+
+# Reads wait for the recorder's own transactions (a restarted recorder
+# recovers the WAL under an exclusive lock).
+sqlite3() { command sqlite3 -cmd '.timeout 10000' "$@"; }
 
 rounds_of() {  # DB SESSION: the rounds as they must match, one per line
   sqlite3 -separator '|' "$1" "select round, answer, features_a, features_b, theta, belief_mean,
@@ -157,6 +164,22 @@ check_complete() {  # EXTRA_DESCRIPTION
   else
     pass "$rounds rounds = reference, completed $1"
   fi
+}
+
+# SIGKILLs KIND at a random moment within the fault-free session's length;
+# sets delay_ms, and killed=0 (with designer_status) when the designer had
+# already finished, so there was nothing left to disturb.
+kill_at_random_moment() {  # KIND
+  delay_ms=$(( 100 + RANDOM % (ref_ms > 200 ? ref_ms - 100 : 100) ))
+  sleep "$(awk "BEGIN {print $delay_ms / 1000}")"
+  if ! kill -0 "${pid[designer]}" 2>/dev/null; then
+    killed=0
+    wait "${pid[designer]}"
+    designer_status=$?
+    return
+  fi
+  killed=1
+  { kill -KILL "${pid[$1]}"; wait "${pid[$1]}"; } 2>/dev/null
 }
 
 # ---------------------------------------------------------------- reference
@@ -204,16 +227,20 @@ if want kill; then
       new_trial "kill-$kind-$t"
       start_services
       start_designer
-      # A random moment within the fault-free session's length.
-      delay_ms=$(( 100 + RANDOM % (ref_ms > 200 ? ref_ms - 100 : 100) ))
-      sleep "$(awk "BEGIN {print $delay_ms / 1000}")"
-      { kill -KILL "${pid[$kind]}"; wait "${pid[$kind]}"; } 2>/dev/null
+      kill_at_random_moment "$kind"
+      if [ $killed = 0 ]; then
+        check_complete "(the session had ended before the SIGKILL at $delay_ms ms)"
+        continue
+      fi
       sleep 0.5
-      if [ "$kind" = designer ]; then
-        # A designer comes back by resuming from the recorder's database.
+      if [ "$kind" != designer ]; then
+        restart "$kind"
+      elif [ "$(sqlite3 "$db" "select count(*) from sessions where id = '$session'")" = 1 ]; then
+        # A designer comes back by resuming from the recorder's database, as
+        # deploy/launch.sh restarts it.
         start designer "$build/tools/cred" run $(designer_args) --resume "$db" --session "$session"
       else
-        restart "$kind"
+        start_designer  # killed before the session was stored: it starts again
       fi
       wait_designer 120
       check_complete "(SIGKILL at $delay_ms ms, restarted)"
@@ -228,11 +255,9 @@ if want abort; then
       new_trial "abort-$kind-$t"
       start_services
       start_designer
-      delay_ms=$(( 100 + RANDOM % (ref_ms > 200 ? ref_ms - 100 : 100) ))
-      sleep "$(awk "BEGIN {print $delay_ms / 1000}")"
-      { kill -KILL "${pid[$kind]}"; wait "${pid[$kind]}"; } 2>/dev/null
+      kill_at_random_moment "$kind"
       t0=$(date +%s%N)
-      wait_designer $((DEADLINE * 4))
+      [ $killed = 1 ] && wait_designer $((DEADLINE * 4))
       ms=$(( ($(date +%s%N) - t0) / 1000000 ))
       status=$(status_of "$db" "$session")
       case $kind in
@@ -338,6 +363,30 @@ if want mistakes; then
     start designer "$build/tools/cred" run $(designer_args) --resume "$db" --session "$session"
     wait_designer 120
     check_complete "(SIGINT, then --resume)"
+  fi
+fi
+
+# ----------------------------------------------- strangers on the network
+if want forged; then
+  # With a session key, forged and replayed messages from a process without
+  # it (tests/forger.cc: answers, rounds, queries, starts, ends, plan results,
+  # ghost heartbeats) change nothing.
+  new_trial forged
+  (umask 077 && head -c 32 /dev/urandom >"$trial_dir/session.key")
+  key_args=(--key-file "$trial_dir/session.key")
+  start_services
+  start forger "$build/tests/cred-forger" --lcm-url "$URL"
+  start_designer
+  wait_designer 120
+  { kill -TERM "${pid[forger]}"; wait "${pid[forger]}"; } 2>/dev/null
+  forged=$(grep -o 'published [0-9]*' "$trial_dir/forger.log" | grep -o '[0-9]*')
+  sessions=$(sqlite3 "$db" "select count(*) from sessions")
+  if [ "${forged:-0}" -lt 100 ]; then
+    fail "the forger published only ${forged:-0} messages"
+  elif [ "$sessions" != 1 ]; then
+    fail "the database holds $sessions sessions; the forged SESSION_START made one"
+  else
+    check_complete "under $forged forged and replayed messages"
   fi
 fi
 

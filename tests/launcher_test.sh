@@ -7,14 +7,15 @@
 #    SIGKILLed mid-session; the launcher restarts them (the designer with
 #    --resume) and the session completes with every round once;
 # 3. SIGTERM of the launcher (what Ctrl-C does to it in a terminal: a script's
-#    background job cannot take SIGINT) marks the session interrupted.
+#    background job cannot take SIGINT) marks the session interrupted;
+# 4. launch.sh --resume continues it to the end.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:?usage: launcher_test.sh BUILD_DIR}
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 fail() { echo "launcher_test: FAIL: $*" >&2; exit 1; }
-sql() { sqlite3 "$1" "$2" 2>/dev/null || true; }
+sql() { sqlite3 -cmd '.timeout 10000' "$1" "$2" 2>/dev/null || true; }
 launch() {  # DB OUT LOGS -- RUN_ARGS...: the launcher itself (exec), so it can be signalled
   local db=$1 out=$2 logs=$3; shift 4
   CRED_BUILD_DIR=$build exec "$repo/deploy/launch.sh" --workers 2 --db "$db" --logs "$logs" \
@@ -81,3 +82,14 @@ set -e
 [ "$(sql "$dir/three.db" "select status from sessions where id = 'ctrl-c'")" = interrupted ] ||
   fail "after SIGTERM the session is not interrupted"
 echo "launcher_test: SIGTERM marked the session interrupted (exit 130)"
+
+# 4. After everything died: --resume continues the interrupted session to the end.
+(CRED_BUILD_DIR=$build exec "$repo/deploy/launch.sh" --workers 2 --db "$dir/three.db" \
+  --logs "$dir/logs4" --resume -- --quiet >"$dir/four.txt" 2>&1) ||
+  { cat "$dir/four.txt" >&2; fail "launch.sh --resume exited non-zero"; }
+grep -q 'Resuming session ctrl-c after round' "$dir/four.txt" || fail "the designer did not resume"
+[ "$(sql "$dir/three.db" "select count(distinct round) || '/' || count(*) from rounds where session_id = 'ctrl-c'")" = 40/40 ] ||
+  fail "the resumed session does not hold rounds 1..40 once each"
+[ "$(sql "$dir/three.db" "select status from sessions where id = 'ctrl-c'")" = completed ] ||
+  fail "the resumed session is not completed"
+echo "launcher_test: launch.sh --resume completed the interrupted session (40 rounds)"

@@ -134,7 +134,9 @@ struct Session {
       if (p) p->Signal(SIGTERM);
     }
     for (auto& w : planner_workers) w->Signal(SIGTERM);
-    if (recorder) EXPECT_EQ(recorder->Wait(10000), 0) << "see " << recorder->LogPath();
+    if (recorder) {
+      EXPECT_EQ(recorder->Wait(10000), 0) << "see " << recorder->LogPath();
+    }
   }
 
   std::string id;

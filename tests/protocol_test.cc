@@ -76,18 +76,16 @@ struct Pipeline {
   }
 
   // Runs one session; on_round(k) runs after round k (on the designer's queue).
-  Designer::Summary Run(const SessionConfig& config,
-                        std::function<void(int)> on_round = {},
+  Designer::Summary Run(const SessionConfig& config, std::function<void(int)> on_round = {},
                         std::vector<Designer::RoundReport> resume = {}) {
     Designer::Options options;
     options.config = config;
     options.fingerprint = fingerprint;
     options.deadline_ms = 30000;
     options.resume = std::move(resume);
-    Designer designer(transport, *domain, *backend, options,
-                      [&](const Designer::RoundReport& r) {
-                        if (on_round) on_round(r.round);
-                      });
+    Designer designer(transport, *domain, *backend, options, [&](const Designer::RoundReport& r) {
+      if (on_round) on_round(r.round);
+    });
     designer.Start();
     return designer.Wait(120000);
   }

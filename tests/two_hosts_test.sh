@@ -3,7 +3,8 @@
 # namespaces joined by a veth pair (addresses of the TEST-NET-1 documentation
 # range, which exist only inside them), multicast routed over the veth. Host A
 # runs the recorder, belief sampler, collector and designer; host B runs the
-# two planner workers. Over udpm with ttl=1 the session completes, every
+# two planner workers. Over udpm with ttl=1, signed with a session key, the
+# session completes, every
 # round is stored, and the plans came from host B's workers.
 # Exits 77 (CTest: skipped) when namespaces cannot be made here (not root).
 set -euo pipefail
@@ -41,13 +42,16 @@ ip -n "$a" route add 224.0.0.0/4 dev veth-a
 ip -n "$b" route add 224.0.0.0/4 dev veth-b
 
 url='udpm://239.255.76.67:7667?ttl=1'
+# ttl=1 reaches other hosts: the session is signed with a key both hosts hold.
+(umask 077; head -c 32 /dev/urandom >"$dir/session.key")
+key=(--key-file "$dir/session.key")
 on() { local ns=$1 name=$2; shift 2; ip netns exec "$ns" "$@" >"$dir/$name.log" 2>&1 & }
-on "$b" worker-b0 "$build/services/cred-planner-worker" --lcm-url "$url" --worker-id host-b-0
-on "$b" worker-b1 "$build/services/cred-planner-worker" --lcm-url "$url" --worker-id host-b-1
-on "$a" recorder "$build/services/cred-recorder" --lcm-url "$url" --db "$dir/session.db"
-on "$a" sampler "$build/services/cred-belief-sampler" --lcm-url "$url"
-on "$a" collector "$build/services/cred-preference-collector" --lcm-url "$url"
-ip netns exec "$a" "$build/tools/cred" run --transport udpm --lcm-url "$url" --workers 2 \
+on "$b" worker-b0 "$build/services/cred-planner-worker" --lcm-url "$url" "${key[@]}" --worker-id host-b-0
+on "$b" worker-b1 "$build/services/cred-planner-worker" --lcm-url "$url" "${key[@]}" --worker-id host-b-1
+on "$a" recorder "$build/services/cred-recorder" --lcm-url "$url" "${key[@]}" --db "$dir/session.db"
+on "$a" sampler "$build/services/cred-belief-sampler" --lcm-url "$url" "${key[@]}"
+on "$a" collector "$build/services/cred-preference-collector" --lcm-url "$url" "${key[@]}"
+ip netns exec "$a" "$build/tools/cred" run --transport udpm --lcm-url "$url" "${key[@]}" --workers 2 \
   --rounds 5 --seed 3 --session-id two-hosts --deadline-s 20 --quiet >"$dir/designer.log" 2>&1 \
   || fail "the designer on host A exited non-zero"
 

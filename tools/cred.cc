@@ -194,12 +194,13 @@ int Run(const RunFlags& flags, TerminationWatch* termination_watch) {
               : SessionConfigFromFlags(flags.session, domain_config, *domain);
   const std::string fingerprint = DomainFingerprint(*domain);
   const int deadline_ms = static_cast<int>(flags.deadline_s * 1000);
-  const std::string url =
-      !flags.transport.url.empty() ? flags.transport.url : (in_process ? "memq://" : kDefaultUdpmUrl);
+  const LcmTransport::Options transport_options =
+      TransportOptionsFromFlags(flags.transport, in_process ? "memq://" : kDefaultUdpmUrl);
+  const std::string& url = transport_options.url;
   CRED_CHECK_ARG(!in_process || url.rfind("memq://", 0) == 0,
                  "--transport memq runs every service in this process and needs a memq:// URL, "
                  "got " << url);
-  LcmTransport transport(url);
+  LcmTransport transport(transport_options);
 
   const int workers = flags.workers > 0
                           ? flags.workers
@@ -246,6 +247,7 @@ int Run(const RunFlags& flags, TerminationWatch* termination_watch) {
   designer_options.max_retry_ms = std::max(flags.retry_ms, 1000);
   designer_options.require_recorder = !flags.no_recorder;
   designer_options.resume = resumed_rounds;
+  designer_options.summary_keeps_paths = false;  // the recorder has them
   Designer designer(transport, *domain, backend, designer_options, PrintRound);
   transport.Start();
   if (!resumed_rounds.empty()) {

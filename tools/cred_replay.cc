@@ -28,7 +28,8 @@ int main(int argc, char** argv) {
       "Republishes the raw LCM messages of a recorded session (the recorder's SQLite file) in the\n"
       "order they were received, at the recorded pace or faster, so lcm-spy or a second recorder\n"
       "sees the session again. The bytes are sent unchanged. Ctrl-C stops the replay."};
-  std::string db, session_id, url = cred::kDefaultUdpmUrl;
+  std::string db, session_id;
+  cred::TransportFlags transport_flags;
   bool list = false;
   cred::SessionReplay::Options options;
   app.add_option("--db", db, "SQLite file written by cred run or cred-recorder")->required();
@@ -44,7 +45,8 @@ int main(int argc, char** argv) {
   app.add_option("--channels", options.channels,
                  "Only channels matching this regular expression (as LCM subscriptions match)")
       ->capture_default_str();
-  app.add_option("--lcm-url", url, "LCM provider URL to publish on")->capture_default_str();
+  cred::AddTransportFlags(app, &transport_flags,
+                          std::string("to publish on; default ") + cred::kDefaultUdpmUrl);
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -61,7 +63,10 @@ int main(int argc, char** argv) {
     CRED_CHECK_ARG(!sessions.empty(), db << " holds no session");
     if (session_id.empty()) session_id = sessions.back().id;
     const cred::SessionReplay replay(options);
-    cred::LcmTransport transport(url);
+    const cred::LcmTransport::Options transport_options =
+        cred::TransportOptionsFromFlags(transport_flags, cred::kDefaultUdpmUrl);
+    const std::string& url = transport_options.url;
+    cred::LcmTransport transport(transport_options);
     std::signal(SIGINT, OnSignal);
     std::signal(SIGTERM, OnSignal);
     std::printf("Replaying %s from %s on %s at speed %g...\n", session_id.c_str(), db.c_str(), url.c_str(),

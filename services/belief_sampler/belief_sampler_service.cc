@@ -22,10 +22,10 @@ BeliefSamplerService::BeliefSamplerService(Transport& transport, Options options
   subscriptions_.Add<preference_t>(channels::kPreference,
                                    [this](const preference_t& m) { OnPreference(m); });
   subscriptions_.Add<history_t>(channels::kHistory, [this](const history_t& m) { OnHistory(m); });
-  Heartbeater::Options beat;
-  beat.role = kBeliefSamplerRole;
-  beat.sender = options_.sender;
-  beat.period_ms = options_.heartbeat_period_ms;
+  subscriptions_.Add<session_end_t>(channels::kSessionEnd,
+                                    [this](const session_end_t& m) { OnSessionEnd(m); });
+  const auto beat = Heartbeater::Options::Service(kBeliefSamplerRole, options_.sender,
+                                                  options_.heartbeat_period_ms);
   heartbeat_ = std::make_unique<Heartbeater>(transport_, beat, [this](heartbeat_t& b) {
     std::lock_guard<std::mutex> lock(mutex_);
     b.header.session_id = session_id_;
@@ -65,6 +65,9 @@ void BeliefSamplerService::PublishBeliefLocked(size_t num_answers) {
 
 void BeliefSamplerService::OnSessionStart(const session_start_t& start) {
   std::lock_guard<std::mutex> lock(mutex_);
+  if (const std::string bad = CheckSender(start.header, kDesignerSender); !bad.empty()) {
+    return Reject(channels::kSessionStart, start.header, bad);
+  }
   if (!options_.session_filter.empty() && start.header.session_id != options_.session_filter) {
     return Reject(channels::kSessionStart, start.header, "not the session this sampler serves");
   }
@@ -77,6 +80,12 @@ void BeliefSamplerService::OnSessionStart(const session_start_t& start) {
     }
     return;
   }
+  if (!session_id_.empty() && !session_ended_) {
+    ++rejected_;  // bound to the session it serves until that one ends
+    spdlog::debug("{}: ignoring SESSION_START of '{}' while serving '{}'", options_.sender,
+                  start.header.session_id, session_id_);
+    return;
+  }
   SessionConfig config;
   try {
     const std::string bad = MessageValidator().Check(start);
@@ -87,6 +96,7 @@ void BeliefSamplerService::OnSessionStart(const session_start_t& start) {
     return Reject(channels::kSessionStart, start.header, e.what());
   }
   session_id_ = start.header.session_id;
+  session_ended_ = false;
   dim_ = start.num_features;
   validator_.set_session_id(session_id_);
   validator_.set_feature_dim(dim_);
@@ -111,6 +121,7 @@ void BeliefSamplerService::OnQuery(const query_t& query) {
     return;  // a re-sent query of a round already answered
   }
   std::string bad = CheckHeader(query.header, session_id_, next_round, next_round);
+  if (bad.empty()) bad = CheckSender(query.header, kDesignerSender);
   if (bad.empty()) bad = validator_.Check(query);
   if (!bad.empty()) return Reject(channels::kQuery, query.header, bad);
   try {
@@ -130,6 +141,7 @@ void BeliefSamplerService::OnPreference(const preference_t& preference) {
     return;  // a duplicate of an answer already used
   }
   std::string bad = CheckHeader(preference.header, session_id_, next_round, next_round);
+  if (bad.empty()) bad = CheckSender(preference.header, kCollectorSender);
   if (bad.empty()) bad = validator_.Check(preference);
   if (!bad.empty()) return Reject(channels::kPreference, preference.header, bad);
   auto q = queries_.find(next_round);
@@ -152,10 +164,19 @@ void BeliefSamplerService::OnPreference(const preference_t& preference) {
   PublishBeliefLocked(answers_.size());
 }
 
+void BeliefSamplerService::OnSessionEnd(const session_end_t& end) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (end.header.session_id == session_id_ && CheckSender(end.header, kDesignerSender).empty() &&
+      validator_.Check(end).empty()) {
+    session_ended_ = true;
+  }
+}
+
 void BeliefSamplerService::OnHistory(const history_t& history) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (history.header.session_id != session_id_ || session_id_.empty()) return;
-  if (const std::string bad = validator_.Check(history); !bad.empty()) {
+  if (std::string bad = CheckSender(history.header, kDesignerSender);
+      !bad.empty() || !(bad = validator_.Check(history)).empty()) {
     return Reject(channels::kHistory, history.header, bad);
   }
   const size_t before = answers_.size();
@@ -170,9 +191,10 @@ void BeliefSamplerService::OnHistory(const history_t& history) {
       const Preference& held = answers_[index];
       if (held.answer == p.answer && held.phi_a == p.phi_a && held.phi_b == p.phi_b) continue;
       // The designer's record of the session wins (it owns the round).
-      spdlog::warn("{}: round {} of the designer's history differs from the answer held; "
-                   "replacing rounds {}..{}",
-                   options_.sender, index + 1, index + 1, answers_.size());
+      spdlog::warn(
+          "{}: round {} of the designer's history differs from the answer held; "
+          "replacing rounds {}..{}",
+          options_.sender, index + 1, index + 1, answers_.size());
       answers_.resize(index);
       cached_.reset();
     }

@@ -33,8 +33,10 @@ namespace cred {
 class BeliefSamplerService {
  public:
   struct Options {
-    std::string sender = "belief-sampler";
-    // Only this session is served; empty: the first SESSION_START heard.
+    std::string sender = kBeliefSamplerSender;
+    // Only this session is served; empty: the first SESSION_START heard,
+    // until that session's SESSION_END (another session's announcements are
+    // ignored meanwhile, and counted).
     std::string session_filter;
     int heartbeat_period_ms = 500;
   };
@@ -53,6 +55,7 @@ class BeliefSamplerService {
   void OnQuery(const query_t& query);
   void OnPreference(const preference_t& preference);
   void OnHistory(const history_t& history);
+  void OnSessionEnd(const session_end_t& end);
   void Reject(const char* channel, const header_t& header, const std::string& reason);
   // Requires mutex_. Queues publishing the belief after num_answers answers.
   void PublishBeliefLocked(size_t num_answers);
@@ -65,6 +68,7 @@ class BeliefSamplerService {
   std::unique_ptr<WorkQueue> queue_;
   mutable std::mutex mutex_;
   std::string session_id_;
+  bool session_ended_ = false;  // its SESSION_END was heard: another session may start
   int dim_ = 0;
   BeliefSampler::Options sampler_options_;
   uint64_t seed_ = 0;

@@ -33,13 +33,12 @@ Designer::Designer(Transport& transport, const Domain& domain, PlanningBackend& 
   options_.config.Validate();
   CRED_CHECK_ARG(options_.retry_ms >= 10 && options_.max_retry_ms >= options_.retry_ms,
                  "retry_ms must be >= 10 and <= max_retry_ms, got " << options_.retry_ms << " and "
-                                                                     << options_.max_retry_ms);
+                                                                    << options_.max_retry_ms);
   CRED_CHECK_ARG(options_.announce_period_ms >= 10, "announce_period_ms must be >= 10");
   CRED_CHECK_ARG(options_.report_after_ms >= 10, "report_after_ms must be >= 10");
   CRED_CHECK_ARG(options_.deadline_ms >= 0 && options_.answer_timeout_ms >= 0,
                  "deadline_ms and answer_timeout_ms must be >= 0");
-  CRED_CHECK_ARG(options_.max_unacknowledged_rounds >= 0,
-                 "max_unacknowledged_rounds must be >= 0");
+  CRED_CHECK_ARG(options_.max_unacknowledged_rounds >= 0, "max_unacknowledged_rounds must be >= 0");
   const Eigen::VectorXd& w = options_.config.user.w;
   if (w.size() > 0) {
     CRED_CHECK_ARG(w.size() == domain_.feature_dim(),
@@ -55,8 +54,8 @@ Designer::Designer(Transport& transport, const Domain& domain, PlanningBackend& 
     CRED_CHECK_ARG(r.query.a.features.size() == domain_.feature_dim() &&
                        r.query.b.features.size() == domain_.feature_dim(),
                    "resumed round " << r.round << " has features of the wrong dimension");
-    CRED_CHECK_ARG(r.answer == 1 || r.answer == -1, "resumed round " << r.round << " has answer "
-                                                                    << r.answer);
+    CRED_CHECK_ARG(r.answer == 1 || r.answer == -1,
+                   "resumed round " << r.round << " has answer " << r.answer);
   }
   CRED_CHECK_ARG(static_cast<int>(options_.resume.size()) <= options_.config.rounds,
                  "resuming " << options_.resume.size() << " rounds of a " << options_.config.rounds
@@ -153,9 +152,9 @@ void Designer::Start() {
   spdlog::info("{}: session '{}': {} on {}, {} rounds{} (domain fingerprint {})", options_.sender,
                options_.config.session_id, MethodName(options_.config.generator.method),
                domain_.name(), options_.config.rounds,
-               options_.resume.empty() ? ""
-                                       : ", resumed after round " +
-                                             std::to_string(options_.resume.size()),
+               options_.resume.empty()
+                   ? ""
+                   : ", resumed after round " + std::to_string(options_.resume.size()),
                options_.fingerprint);
   transport_.Publish(channels::kSessionStart, announcement);
   watchdog_ = std::thread([this] { Watchdog(); });
@@ -173,7 +172,8 @@ void Designer::OnAck(const ack_t& ack) {
   if (!started_ || phase_ == Phase::kDone || ack.header.session_id != options_.config.session_id) {
     return;
   }
-  if (const std::string bad = validator_.Check(ack); !bad.empty()) {
+  if (std::string bad = CheckSender(ack.header, kRecorderSender); !bad.empty() ||
+                                                                  !(bad = validator_.Check(ack)).empty()) {
     return Reject(channels::kAck, ack.header, bad);
   }
   const std::string& id = options_.config.session_id;
@@ -188,8 +188,10 @@ void Designer::OnAck(const ack_t& ack) {
                 " rounds); give another --session-id";
     } else if (ack.rounds_stored > static_cast<int>(summary_.rounds.size())) {
       refusal = "the recorder already holds " + std::to_string(ack.rounds_stored) +
-                " rounds of session '" + id + "'; continue it with `cred run --resume <db> "
-                "--session " + id + "`";
+                " rounds of session '" + id +
+                "'; continue it with `cred run --resume <db> "
+                "--session " +
+                id + "`";
     }
     if (!refusal.empty()) {
       // Nothing of ours is stored: end without a SESSION_END, which would
@@ -237,7 +239,8 @@ void Designer::OnAck(const ack_t& ack) {
   if (ack.channel == channels::kSessionEnd && phase_ == Phase::kEnding) {
     if (ack.status != ack_t::STORED) {
       spdlog::error("{}: the recorder refused the session end: {}", options_.sender, ack.detail);
-      if (summary_.error.empty()) summary_.error = "the recorder refused the session end: " + ack.detail;
+      if (summary_.error.empty())
+        summary_.error = "the recorder refused the session end: " + ack.detail;
       summary_.completed = false;
     }
     end_acknowledged_ = true;
@@ -257,8 +260,10 @@ void Designer::OnPreference(const preference_t& preference) {
     return;  // a duplicate, or a repeat of an answer we hold
   }
   std::string bad = CheckHeader(preference.header, options_.config.session_id, round_, round_);
+  if (bad.empty()) bad = CheckSender(preference.header, kCollectorSender);
   if (bad.empty()) bad = validator_.Check(preference);
-  if (bad.empty() && phase_ != Phase::kAnswer) bad = "the query of this round has not been published";
+  if (bad.empty() && phase_ != Phase::kAnswer)
+    bad = "the query of this round has not been published";
   if (bad.empty() && preference.answer != preference_t::PREFER_A &&
       preference.answer != preference_t::PREFER_B) {
     bad = "answer must be +1 (A) or -1 (B), got " + std::to_string(preference.answer);
@@ -311,6 +316,9 @@ void Designer::HandleBelief(const belief_t& message) {
   if (finished_ || !started_ || phase_ == Phase::kDone || phase_ == Phase::kEnding) return;
   const std::string& session = options_.config.session_id;
   const int held = static_cast<int>(summary_.rounds.size());
+  if (const std::string bad = CheckSender(message.header, kBeliefSamplerSender); !bad.empty()) {
+    return Reject(channels::kBelief, message.header, bad);
+  }
   if (message.header.session_id == session && message.num_answers >= 0) {
     if (message.num_answers < held) {
       // A sampler that lags (restarted, resumed, or lost an answer).
@@ -357,8 +365,7 @@ void Designer::HandleBelief(const belief_t& message) {
   report.answer = *answer_;
   report.belief_mean = belief.mean;
   if (accuracy_) report.accuracy = accuracy_->Evaluate(options_.config.user.w, belief.mean);
-  report.wall_ms =
-      std::chrono::duration<double, std::milli>(Clock::now() - round_start_).count();
+  report.wall_ms = std::chrono::duration<double, std::milli>(Clock::now() - round_start_).count();
   round_t r{};
   r.header = stamper_.Make(session, round_);
   r.method = MethodName(query_.method);
@@ -380,8 +387,14 @@ void Designer::HandleBelief(const belief_t& message) {
     const auto now = Clock::now();
     unacknowledged_[round_] = {r, query_message_, now, 0};
   }
-  summary_.rounds.push_back(report);
   if (on_round_) queue_->Post([this, report] { on_round_(report); });
+  summary_.rounds.push_back(std::move(report));
+  if (!options_.summary_keeps_paths) {
+    for (Trajectory* t : {&summary_.rounds.back().query.a, &summary_.rounds.back().query.b}) {
+      t->path = {};
+      t->states = {};
+    }
+  }
   answer_.reset();
   if (round_ >= options_.config.rounds) {
     if (unacknowledged_.empty()) {
@@ -437,8 +450,8 @@ void Designer::EndLocked(int8_t why, const std::string& detail) {
   summary_.error = detail;
   if (!detail.empty()) spdlog::warn("{}: session ends: {}", options_.sender, detail);
   end_message_ = session_end_t{};
-  end_message_.header = stamper_.Make(options_.config.session_id,
-                                      static_cast<int32_t>(summary_.rounds.size()));
+  end_message_.header =
+      stamper_.Make(options_.config.session_id, static_cast<int32_t>(summary_.rounds.size()));
   end_message_.why = why;
   end_message_.detail = detail;
   end_message_.rounds_completed = static_cast<int32_t>(summary_.rounds.size());
@@ -471,13 +484,13 @@ std::string Designer::WaitingForLocked(Clock::time_point now, bool* alive) const
   const auto heard = [&](const char* role) {
     const auto it = heard_role_.find(role);
     const bool recent =
-        it != heard_role_.end() && now - it->second < std::chrono::milliseconds(
-                                                          std::max(1000, options_.report_after_ms));
-    return std::make_pair(recent, it == heard_role_.end()
-                                      ? std::string(" (never heard from a ") + role + ")"
-                                  : recent ? std::string(" (a ") + role + " is alive)"
-                                           : fmt::format(" (no {} heartbeat for {:.1f} s)", role,
-                                                         Seconds(now - it->second)));
+        it != heard_role_.end() &&
+        now - it->second < std::chrono::milliseconds(std::max(1000, options_.report_after_ms));
+    return std::make_pair(
+        recent,
+        it == heard_role_.end() ? std::string(" (never heard from a ") + role + ")"
+        : recent                ? std::string(" (a ") + role + " is alive)"
+                 : fmt::format(" (no {} heartbeat for {:.1f} s)", role, Seconds(now - it->second)));
   };
   std::pair<bool, std::string> who;
   std::string what;
@@ -494,7 +507,8 @@ std::string Designer::WaitingForLocked(Clock::time_point now, bool* alive) const
     case Phase::kAnswer:
       if (answer_) {
         who = heard(kBeliefSamplerRole);
-        what = "the BELIEF after round " + std::to_string(round_) + "'s answer from the belief sampler";
+        what = "the BELIEF after round " + std::to_string(round_) +
+               "'s answer from the belief sampler";
       } else {
         who = heard(kPreferenceCollectorRole);
         what = "the answer to round " + std::to_string(round_) + " from the preference collector";
@@ -504,7 +518,8 @@ std::string Designer::WaitingForLocked(Clock::time_point now, bool* alive) const
     case Phase::kEnding: {
       who = heard(kRecorderRole);
       std::string rounds;
-      for (const auto& [k, u] : unacknowledged_) rounds += (rounds.empty() ? "" : ", ") + std::to_string(k);
+      for (const auto& [k, u] : unacknowledged_)
+        rounds += (rounds.empty() ? "" : ", ") + std::to_string(k);
       what = phase_ == Phase::kEnding && unacknowledged_.empty()
                  ? "the recorder's acknowledgement of the session end"
                  : "the recorder's acknowledgement of rounds " + rounds;
@@ -581,8 +596,8 @@ void Designer::Watchdog() {
         spdlog::info("{}: round {}: waiting {:.0f} s for {}", options_.sender, round_,
                      Seconds(waited), waiting);
       } else {
-        spdlog::warn("{}: round {}: no progress for {:.1f} s: waiting for {}; re-sending", options_.sender,
-                     round_, Seconds(waited), waiting);
+        spdlog::warn("{}: round {}: no progress for {:.1f} s: waiting for {}; re-sending",
+                     options_.sender, round_, Seconds(waited), waiting);
       }
     }
     // The deadline: end the session with the reason.

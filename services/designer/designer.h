@@ -45,7 +45,7 @@ class Designer {
   struct RoundReport {
     int round = 0;
     Query query;
-    int answer = 0;  // +1 A, −1 B
+    int answer = 0;               // +1 A, −1 B
     Eigen::VectorXd belief_mean;  // after the answer
     std::optional<double> accuracy;
     double wall_ms = 0.0;
@@ -53,7 +53,7 @@ class Designer {
 
   struct Options {
     SessionConfig config;  // its user.w, when set, is the ground truth for accuracy
-    std::string sender = "designer";
+    std::string sender = kDesignerSender;
     // DomainFingerprint of the domain, announced so services can check they
     // loaded the same one; computed when empty.
     std::string fingerprint;
@@ -83,12 +83,16 @@ class Designer {
     // Rounds already done (cred run --resume): the session goes on from the
     // round after them, and a belief sampler that lacks them gets them.
     std::vector<RoundReport> resume;
+    // Keep the trajectories' paths and states in Summary::rounds; without,
+    // only their features stay (what HISTORY needs), so a long session's
+    // designer does not grow with the rounds (the recorder has them).
+    bool summary_keeps_paths = true;
   };
 
   struct Summary {
     bool completed = false;
     bool interrupted = false;  // ended by Interrupt()
-    std::string error;  // why the session was aborted or interrupted, if it was
+    std::string error;         // why the session was aborted or interrupted, if it was
     std::vector<RoundReport> rounds;
   };
 
@@ -179,13 +183,13 @@ class Designer {
   // Re-send bookkeeping.
   Clock::time_point last_announce_;
   Clock::time_point last_resend_;
-  int resends_ = 0;       // of the open QUERY or the SESSION_END, this phase
-  int announcements_ = 0; // eager SESSION_STARTs, this phase
+  int resends_ = 0;        // of the open QUERY or the SESSION_END, this phase
+  int announcements_ = 0;  // eager SESSION_STARTs, this phase
   Clock::time_point last_history_;
   Clock::time_point last_report_;
   std::map<std::string, Clock::time_point> heard_role_;  // role → last heartbeat
   std::thread watchdog_;
-  MessageValidator validator_;  // sizes, dimensions, finite values
+  MessageValidator validator_;   // sizes, dimensions, finite values
   Subscriptions subscriptions_;  // last: unsubscribed first
 };
 

@@ -19,6 +19,8 @@ RemotePlanningBackend::RemotePlanningBackend(Transport& transport, Options optio
       stamper_(options_.sender),
       next_request_id_((ProcessInstance() & 0x7fffffff) << 20) {
   CRED_CHECK_ARG(!options_.domain.empty(), "the backend needs the session's domain name");
+  CRED_CHECK_ARG(options_.report_after_ms >= 10,
+                 "report_after_ms must be >= 10, got " << options_.report_after_ms);
   CRED_CHECK_ARG(options_.worker_timeout_ms >= 50,
                  "worker_timeout_ms must be >= 50, got " << options_.worker_timeout_ms);
   heartbeat_sub_ = transport_.Subscribe<heartbeat_t>(
@@ -92,6 +94,13 @@ void RemotePlanningBackend::OnHeartbeat(const heartbeat_t& beat) {
 void RemotePlanningBackend::OnResult(const plan_result_t& result) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (result.header.session_id != session_id_) return;  // another session's designer
+  if (result.header.sender != result.worker_id || !instance_.count(result.worker_id) ||
+      instance_[result.worker_id] != result.header.instance) {
+    // Only a worker that announced itself (this process instance) may return plans.
+    spdlog::warn("rejected {} from '{}' for request {}: not a registered planner worker",
+                 channels::kPlanResult, result.header.sender, result.request_id);
+    return;
+  }
   if (!result.worker_id.empty()) last_heard_utime_[result.worker_id] = NowUtime();
   auto it = pending_.find(result.request_id);
   if (it == pending_.end() || it->second.done) {
@@ -154,10 +163,10 @@ std::vector<std::string> RemotePlanningBackend::MismatchedWorkers() const {
   return out;
 }
 
-std::string RemotePlanningBackend::NoWorkerReasonLocked() const {
+std::string RemotePlanningBackend::NoWorkerReasonLocked(int waited_ms) const {
   std::string reason = "no planner worker for domain '" + options_.domain + "'";
   if (!options_.fingerprint.empty()) reason += " with fingerprint " + options_.fingerprint;
-  reason += " has sent a heartbeat within " + std::to_string(options_.no_worker_timeout_ms) + " ms";
+  reason += " has sent a heartbeat within " + std::to_string(waited_ms) + " ms";
   if (!mismatched_.empty()) {
     reason += "; heard, but not usable:";
     for (const auto& [id, why] : mismatched_) reason += " " + id + " " + why + ";";
@@ -190,9 +199,16 @@ void RemotePlanningBackend::Send(int64_t request_id, Pending& pending) {
 std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vector<PlanJob>& jobs) {
   const auto start = std::chrono::steady_clock::now();
   std::unique_lock<std::mutex> lock(mutex_);
-  if (!cv_.wait_for(lock, std::chrono::milliseconds(options_.no_worker_timeout_ms),
-                    [&] { return !LiveWorkersLocked().empty(); })) {
-    throw std::runtime_error(NoWorkerReasonLocked());
+  for (int waited = 0; LiveWorkersLocked().empty();) {
+    const int step = std::min(options_.report_after_ms, options_.no_worker_timeout_ms - waited);
+    if (step <= 0 || !cv_.wait_for(lock, std::chrono::milliseconds(step),
+                                   [&] { return !LiveWorkersLocked().empty(); })) {
+      waited += std::max(step, 0);
+      if (waited >= options_.no_worker_timeout_ms) {
+        throw std::runtime_error(NoWorkerReasonLocked(waited));
+      }
+      spdlog::warn("designer: round {}: {}; still waiting", round_, NoWorkerReasonLocked(waited));
+    }
   }
   // Every live worker gets a share; parts are assigned round-robin.
   std::vector<std::string> workers = LiveWorkersLocked();
@@ -241,7 +257,7 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vecto
       if (std::chrono::steady_clock::now() - no_worker_since >
           std::chrono::milliseconds(options_.no_worker_timeout_ms)) {
         throw std::runtime_error("all planner workers fell silent with requests outstanding (" +
-                                 NoWorkerReasonLocked() + ")");
+                                 NoWorkerReasonLocked(options_.no_worker_timeout_ms) + ")");
       }
       continue;
     }

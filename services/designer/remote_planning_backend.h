@@ -49,8 +49,11 @@ class RemotePlanningBackend : public PlanningBackend {
     double min_part_ms = 2.0;
     // A result not heard this long after its request, beyond the request's
     // expected planning time × 4, makes the request go out again.
-    int resend_after_ms = 30;
-    std::string sender = "designer";
+    int resend_after_ms = 15;
+    // With no usable worker, warn after this long (and as often), naming
+    // the workers heard that cannot take the work.
+    int report_after_ms = 3000;
+    std::string sender = kDesignerSender;
   };
 
   RemotePlanningBackend(Transport& transport, Options options);
@@ -99,7 +102,7 @@ class RemotePlanningBackend : public PlanningBackend {
   void OnResult(const plan_result_t& result);
   // Requires mutex_.
   std::vector<std::string> LiveWorkersLocked() const;
-  std::string NoWorkerReasonLocked() const;
+  std::string NoWorkerReasonLocked(int waited_ms) const;
   void Send(int64_t request_id, Pending& pending);
 
   Transport& transport_;

@@ -28,6 +28,9 @@ PlannerWorker::PlannerWorker(Transport& transport, const Domain& domain, Options
   subscription_ = transport_.Subscribe<plan_request_t>(
       channels::kPlanRequest,
       [this](const plan_request_t& request, const RawView&) { OnRequest(request); });
+  start_subscription_ = transport_.Subscribe<session_start_t>(
+      channels::kSessionStart,
+      [this](const session_start_t& start, const RawView&) { OnSessionStart(start); });
   Heartbeater::Options beat;
   beat.role = kPlannerWorkerRole;
   beat.sender = options_.worker_id;
@@ -47,13 +50,35 @@ PlannerWorker::PlannerWorker(Transport& transport, const Domain& domain, Options
 }
 
 PlannerWorker::~PlannerWorker() {
+  transport_.Unsubscribe(start_subscription_);
   transport_.Unsubscribe(subscription_);
   queue_.reset();
   heartbeat_.reset();  // its last beat says STOPPING
 }
 
+void PlannerWorker::OnSessionStart(const session_start_t& start) {
+  if (!CheckSender(start.header, kDesignerSender).empty()) return;
+  if (start.domain != domain_.name() || start.fingerprint.empty() ||
+      start.fingerprint == options_.fingerprint) {
+    return;
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (refused_.count(start.header.session_id) || refused_.size() >= 64) return;
+  const std::string why = "session '" + start.header.session_id + "' plans " + start.domain +
+                          " with domain fingerprint " + start.fingerprint + ", this worker's is " +
+                          options_.fingerprint +
+                          " (another map, model file or domain option): not planning for it";
+  spdlog::error("{}: {}", options_.worker_id, why);
+  refused_[start.header.session_id] = why;
+}
+
 void PlannerWorker::OnRequest(const plan_request_t& request) {
   if (request.worker_id != options_.worker_id) return;  // another worker's job
+  if (const std::string bad = CheckSender(request.header, kDesignerSender); !bad.empty()) {
+    ++requests_rejected_;
+    spdlog::warn("{}: rejected plan request {}: {}", options_.worker_id, request.request_id, bad);
+    return;
+  }
   const RequestKey key{request.header.session_id, request.header.instance, request.request_id};
   std::lock_guard<std::mutex> lock(mutex_);
   if (pending_.count(key)) return;  // a re-send of what we are planning
@@ -75,6 +100,11 @@ void PlannerWorker::Execute(const plan_request_t& request) {
   result.request_id = request.request_id;
   result.worker_id = options_.worker_id;
   try {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      const auto refused = refused_.find(request.header.session_id);
+      CRED_CHECK_ARG(refused == refused_.end(), refused->second);
+    }
     CRED_CHECK_ARG(request.domain == domain_.name(),
                    "request is for domain '" << request.domain << "', this worker plans '"
                                              << domain_.name() << "'");

@@ -4,6 +4,10 @@
 // PLAN_RESULTs; announces itself with HEARTBEATs so the designer knows it is
 // alive, for which domain (and its fingerprint), and which requests it holds.
 //
+// A session whose SESSION_START announces another domain fingerprint (another
+// map, model file or option) is refused: its requests get an error naming both
+// fingerprints, logged once per session.
+//
 // Idempotent (docs/protocol.md): a request it is already planning is ignored;
 // one it has answered recently gets the same result again (the result may have
 // been lost); plans are deterministic, so any other request is simply planned.
@@ -56,6 +60,7 @@ class PlannerWorker {
   // (session, designer instance, request id): request ids are the designer's.
   using RequestKey = std::tuple<std::string, int64_t, int64_t>;
   void OnRequest(const plan_request_t& request);
+  void OnSessionStart(const session_start_t& start);
   void Execute(const plan_request_t& request);
 
   Transport& transport_;
@@ -67,10 +72,12 @@ class PlannerWorker {
   std::atomic<int64_t> results_repeated_{0};
   MessageValidator validator_;  // sizes, dimensions, finite values
   std::mutex mutex_;
-  std::set<RequestKey> pending_;                  // queued or being planned
-  std::map<RequestKey, plan_result_t> results_;   // recent results
-  std::deque<RequestKey> result_order_;           // oldest first
+  std::set<RequestKey> pending_;                 // queued or being planned
+  std::map<RequestKey, plan_result_t> results_;  // recent results
+  std::deque<RequestKey> result_order_;          // oldest first
+  std::map<std::string, std::string> refused_;   // session → why (fingerprint mismatch)
   SubscriptionId subscription_ = 0;
+  SubscriptionId start_subscription_ = 0;
   std::unique_ptr<WorkQueue> queue_;
   std::unique_ptr<Heartbeater> heartbeat_;
 };

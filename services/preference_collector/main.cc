@@ -18,7 +18,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::IsMember({"simulated", "terminal"}));
   app.add_option("--session", options.session_filter,
-                 "Answer only this session id (default: the latest session announced)");
+                 "Answer only this session id (default: the first session announced, until it ends)");
   CLI11_PARSE(app, argc, argv);
   if (user == "terminal") options.mode = cred::PreferenceCollector::Options::Mode::kTerminal;
   return cred::RunService("cred-preference-collector", [&](cred::Transport& transport) {

@@ -24,10 +24,10 @@ PreferenceCollector::PreferenceCollector(Transport& transport, Options options)
   subscriptions_.Add<session_start_t>(channels::kSessionStart,
                                       [this](const session_start_t& m) { OnSessionStart(m); });
   subscriptions_.Add<query_t>(channels::kQuery, [this](const query_t& m) { OnQuery(m); });
-  Heartbeater::Options beat;
-  beat.role = kPreferenceCollectorRole;
-  beat.sender = options_.sender;
-  beat.period_ms = options_.heartbeat_period_ms;
+  subscriptions_.Add<session_end_t>(channels::kSessionEnd,
+                                    [this](const session_end_t& m) { OnSessionEnd(m); });
+  const auto beat = Heartbeater::Options::Service(kPreferenceCollectorRole, options_.sender,
+                                                   options_.heartbeat_period_ms);
   heartbeat_ = std::make_unique<Heartbeater>(transport_, beat, [this](heartbeat_t& b) {
     std::lock_guard<std::mutex> lock(mutex_);
     b.header.session_id = session_id_;
@@ -57,7 +57,14 @@ void PreferenceCollector::OnSessionStart(const session_start_t& start) {
   if (!options_.session_filter.empty() && start.header.session_id != options_.session_filter) {
     return;
   }
-  const std::string bad = MessageValidator().Check(start);
+  if (!session_id_.empty() && !session_ended_) {
+    ++rejected_;  // bound to the session it answers until that one ends
+    spdlog::debug("{}: ignoring SESSION_START of '{}' while answering '{}'", options_.sender,
+                  start.header.session_id, session_id_);
+    return;
+  }
+  std::string bad = CheckSender(start.header, kDesignerSender);
+  if (bad.empty()) bad = MessageValidator().Check(start);
   if (!bad.empty()) {
     ++rejected_;
     spdlog::warn("{}: rejected {}: {}", options_.sender, channels::kSessionStart, bad);
@@ -83,6 +90,7 @@ void PreferenceCollector::OnSessionStart(const session_start_t& start) {
     }
   }
   session_id_ = start.header.session_id;
+  session_ended_ = false;
   feature_names_ = start.feature_names;
   validator_.set_session_id(session_id_);
   validator_.set_feature_dim(start.num_features);
@@ -91,12 +99,26 @@ void PreferenceCollector::OnSessionStart(const session_start_t& start) {
   last_answer_.reset();
 }
 
+void PreferenceCollector::OnSessionEnd(const session_end_t& end) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (end.header.session_id == session_id_ && CheckSender(end.header, kDesignerSender).empty() &&
+      validator_.Check(end).empty()) {
+    session_ended_ = true;
+  }
+}
+
 void PreferenceCollector::OnQuery(const query_t& query) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (session_id_.empty()) {
     // Joining late (or restarted): the next SESSION_START announces the session.
     spdlog::debug("{}: QUERY of session '{}' before its SESSION_START", options_.sender,
                   query.header.session_id);
+    return;
+  }
+  if (const std::string bad = CheckSender(query.header, kDesignerSender); !bad.empty()) {
+    ++rejected_;
+    spdlog::warn("{}: rejected {} (round {}): {}", options_.sender, channels::kQuery,
+                 query.header.round, bad);
     return;
   }
   if (query.header.session_id == session_id_ && query.header.round <= last_round_answered_ &&

@@ -33,12 +33,13 @@ namespace cred {
 class PreferenceCollector {
  public:
   struct Options {
-    std::string sender = "preference-collector";
+    std::string sender = kCollectorSender;
     enum class Mode { kSimulated, kTerminal };
     Mode mode = Mode::kSimulated;
     std::istream* in = nullptr;   // terminal input (default std::cin)
     std::ostream* out = nullptr;  // terminal output (default std::cout)
-    // Only this session is answered; empty: the first SESSION_START heard.
+    // Only this session is answered; empty: the first SESSION_START heard,
+    // until that session's SESSION_END.
     std::string session_filter;
     int heartbeat_period_ms = 500;
   };
@@ -54,6 +55,7 @@ class PreferenceCollector {
  private:
   void OnSessionStart(const session_start_t& start);
   void OnQuery(const query_t& query);
+  void OnSessionEnd(const session_end_t& end);
   void Answer(const query_t& query);
   // Asks at the terminal until it reads A or B; nullopt at end of input.
   std::optional<cred::Answer> AskPerson(const query_t& query);
@@ -64,6 +66,7 @@ class PreferenceCollector {
   std::unique_ptr<WorkQueue> queue_;
   mutable std::mutex mutex_;
   std::string session_id_;
+  bool session_ended_ = false;  // its SESSION_END was heard: another session may start
   std::vector<std::string> feature_names_;
   int last_round_answered_ = 0;          // the latest round asked (answered or being answered)
   std::optional<preference_t> last_answer_;  // the answer to it, once given

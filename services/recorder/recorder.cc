@@ -37,6 +37,16 @@ struct Recorder::SessionState {
 
 namespace {
 
+// Who alone may publish on a channel (docs/security.md); nullptr: planner
+// workers, under their ids.
+const char* ExpectedSender(const std::string& channel) {
+  if (channel == channels::kBelief) return kBeliefSamplerSender;
+  if (channel == channels::kPreference) return kCollectorSender;
+  if (channel == channels::kAck) return kRecorderSender;
+  if (channel == channels::kPlanResult || channel == channels::kHeartbeat) return nullptr;
+  return kDesignerSender;
+}
+
 RoundRecord ToRoundRecord(const round_t& m, const query_t* query,
                           const std::optional<RoundRecord>& stored) {
   RoundRecord r;
@@ -118,10 +128,8 @@ Recorder::Recorder(Transport& transport, Options options)
   }
   static_assert(channels::kAll.size() == 11, "the recorder listens to every channel");
   if (options_.heartbeat_period_ms <= 0) return;
-  Heartbeater::Options beat;
-  beat.role = kRecorderRole;
-  beat.sender = options_.sender;
-  beat.period_ms = options_.heartbeat_period_ms;
+  const auto beat = Heartbeater::Options::Service(kRecorderRole, options_.sender,
+                                                   options_.heartbeat_period_ms);
   heartbeat_ = std::make_unique<Heartbeater>(transport_, beat, [this](heartbeat_t& b) {
     std::lock_guard<std::mutex> lock(mutex_);
     b.header.session_id = options_.session_id;
@@ -187,6 +195,10 @@ void Recorder::OnMessage(const char* channel, const RawView& raw) {
   T message{};
   std::string reason = DecodeMessage(raw, &message);
   if (reason.empty()) reason = validator_.Check(message);
+  if (const char* sender = ExpectedSender(channel); reason.empty() && sender != nullptr &&
+                                                    message.header.sender != sender) {
+    reason = "only '" + std::string(sender) + "' may publish it";
+  }
   if (!reason.empty()) {
     spdlog::warn("recorder: rejected {} from {}: {}", channel,
                  message.header.sender.empty() ? "<unknown>" : message.header.sender, reason);

@@ -61,7 +61,7 @@ class Recorder {
     bool keep_raw_messages = true;
     int flush_interval_ms = 1000;  // batches of messages outside rounds
     int queue_capacity = Transport::kDefaultQueueCapacity;  // per channel
-    std::string sender = "recorder";
+    std::string sender = kRecorderSender;
     int heartbeat_period_ms = 500;  // 0: no heartbeats
   };
 

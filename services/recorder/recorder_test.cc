@@ -29,11 +29,16 @@ class TempDir : public testing::TempDir {
 class Pipeline {
  public:
   Pipeline(Transport& transport, std::string session_id)
-      : transport_(transport), session_id_(std::move(session_id)), stamper_("test-pipeline") {}
+      : transport_(transport),
+        session_id_(std::move(session_id)),
+        designer_(kDesignerSender),
+        sampler_(kBeliefSamplerSender),
+        collector_(kCollectorSender),
+        worker_("w1") {}
 
   void Start() {
     session_start_t m{};
-    m.header = stamper_.Make(session_id_, 0);
+    m.header = designer_.Make(session_id_, 0);
     m.domain = "navigation";
     m.method = "CRED";
     m.seed = 42;
@@ -50,7 +55,7 @@ class Pipeline {
   // Everything of one round except the ROUND itself.
   void RoundTraffic(int round) {
     belief_t belief{};
-    belief.header = stamper_.Make(session_id_, round);
+    belief.header = sampler_.Make(session_id_, round);
     belief.num_samples = 2;
     belief.dim = 3;
     belief.samples = {{0.1f, 0.2f, 0.3f}, {0.3f, 0.2f, 0.1f}};
@@ -59,7 +64,7 @@ class Pipeline {
     transport_.Publish(channels::kBelief, belief);
 
     plan_request_t request{};
-    request.header = stamper_.Make(session_id_, round);
+    request.header = designer_.Make(session_id_, round);
     request.request_id = round;
     request.worker_id = "w1";
     request.domain = "navigation";
@@ -72,7 +77,7 @@ class Pipeline {
     transport_.Publish(channels::kPlanRequest, request);
 
     plan_result_t result{};
-    result.header = stamper_.Make(session_id_, round);
+    result.header = worker_.Make(session_id_, round);
     result.request_id = round;
     result.worker_id = "w1";
     result.num_trajectories = 2;
@@ -80,7 +85,7 @@ class Pipeline {
     transport_.Publish(channels::kPlanResult, result);
 
     query_t query{};
-    query.header = stamper_.Make(session_id_, round);
+    query.header = designer_.Make(session_id_, round);
     query.method = "CRED";
     query.theta_dim = 2;
     query.theta = Theta(round);
@@ -90,7 +95,7 @@ class Pipeline {
     transport_.Publish(channels::kQuery, query);
 
     preference_t preference{};
-    preference.header = stamper_.Make(session_id_, round);
+    preference.header = collector_.Make(session_id_, round);
     preference.answer = Answer(round);
     preference.source = "simulated";
     transport_.Publish(channels::kPreference, preference);
@@ -98,7 +103,7 @@ class Pipeline {
 
   round_t RoundMessage(int round) {
     round_t m{};
-    m.header = stamper_.Make(session_id_, round);
+    m.header = designer_.Make(session_id_, round);
     m.method = "CRED";
     m.theta_dim = 2;
     m.theta = Theta(round);
@@ -120,7 +125,7 @@ class Pipeline {
 
   void End(int rounds) {
     session_end_t m{};
-    m.header = stamper_.Make(session_id_, rounds);
+    m.header = designer_.Make(session_id_, rounds);
     m.why = session_end_t::WHY_COMPLETED;
     m.rounds_completed = rounds;
     transport_.Publish(channels::kSessionEnd, m);
@@ -128,7 +133,7 @@ class Pipeline {
 
   void Heartbeat() {
     heartbeat_t m{};
-    m.header = stamper_.Make("", 0);
+    m.header = worker_.Make("", 0);
     m.role = kPlannerWorkerRole;
     m.worker_id = "w1";
     m.domain = "navigation";
@@ -150,7 +155,8 @@ class Pipeline {
  private:
   Transport& transport_;
   std::string session_id_;
-  HeaderStamper stamper_;
+  // Each message comes from the one role that may send it.
+  HeaderStamper designer_, sampler_, collector_, worker_;
 };
 
 class RecorderTest : public ::testing::Test {
@@ -425,6 +431,49 @@ TEST_F(RecorderTest, BadDatabasePathIsAClearError) {
   EXPECT_THROW(Recorder(transport_, options), StoreError);
   options.db_path.clear();
   EXPECT_THROW(Recorder(transport_, options), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace cred
+
+namespace cred {
+namespace {
+
+// Only real rounds are stored: none outside 1..num_rounds, none new after the
+// session completed, none from a sender that is not the designer.
+TEST_F(RecorderTest, RefusesRoundsOutOfRangeAfterCompletionAndFromOthers) {
+  Recorder recorder(transport_, RecorderOptions());
+  pipeline_.Start();
+  for (int r = 1; r <= 3; ++r) {
+    pipeline_.RoundTraffic(r);
+    pipeline_.Round(r);
+  }
+  transport_.Publish(channels::kRound, pipeline_.RoundMessage(4));  // num_rounds is 3
+  round_t zero = pipeline_.RoundMessage(1);
+  zero.header.round = 0;
+  transport_.Publish(channels::kRound, zero);
+  HeaderStamper stranger("someone");
+  round_t foreign = pipeline_.RoundMessage(2);
+  foreign.header = stranger.Make("s1", 2);
+  transport_.Publish(channels::kRound, foreign);
+  pipeline_.End(3);
+  Pump(recorder);
+  // After completion: a new round of a completed session is refused too.
+  Pipeline again(transport_, "s1");
+  again.Round(2);  // identical re-delivery: fine (acknowledged, not stored twice)
+  round_t late = pipeline_.RoundMessage(3);
+  late.accuracy = -0.999;
+  transport_.Publish(channels::kRound, late);  // conflicts with the stored round 3
+  Pump(recorder);
+  const Recorder::Stats stats = recorder.stats();
+  EXPECT_EQ(stats.rounds_committed, 3);
+  EXPECT_EQ(stats.rounds_duplicate, 1);
+  EXPECT_EQ(stats.messages_rejected, 1);  // the stranger's
+  EXPECT_EQ(stats.rounds_failed, 3);      // 4 and 0 out of range, the conflicting 3
+  SessionStore store = SessionStore::Open(db_);
+  ASSERT_EQ(store.LoadRounds("s1").size(), 3u);
+  EXPECT_DOUBLE_EQ(*store.LoadRound("s1", 3)->accuracy, 0.5 + 0.1 * 3);
+  EXPECT_EQ(store.LoadSession("s1")->status, SessionStatus::kCompleted);
 }
 
 }  // namespace

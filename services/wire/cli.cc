@@ -1,6 +1,7 @@
 #include "services/wire/cli.h"
 
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 
 #include <chrono>
@@ -87,6 +88,31 @@ nlohmann::json DomainConfigFromFlags(const DomainFlags& f) {
 
 void AddTransportFlags(CLI::App& app, TransportFlags* f, const std::string& default_help) {
   app.add_option("--lcm-url", f->url, "LCM provider URL (" + default_help + ")");
+  app.add_option("--key-file", f->key_file,
+                 "The session key (32 bytes, mode 0600; deploy/launch.sh makes one): every "
+                 "message is signed with it and only messages signed with it are heard "
+                 "(docs/security.md)");
+  app.add_flag("--insecure", f->insecure,
+               "Allow a udpm URL with ttl > 0 (heard by other hosts) without --key-file");
+}
+
+LcmTransport::Options TransportOptionsFromFlags(const TransportFlags& f,
+                                                const std::string& default_url) {
+  LcmTransport::Options options;
+  options.url = f.url.empty() ? default_url : f.url;
+  if (!f.key_file.empty()) {
+    options.key = MessageAuthenticator::ReadKeyFile(f.key_file);
+    return options;
+  }
+  int ttl = 0;  // LCM's default
+  const auto at = options.url.find("ttl=");
+  if (at != std::string::npos) ttl = std::atoi(options.url.c_str() + at + 4);
+  CRED_CHECK_ARG(options.url.rfind("udpm://", 0) != 0 || ttl == 0 || f.insecure,
+                 options.url << " has ttl=" << ttl
+                             << ": other hosts hear the session and anyone there could speak "
+                                "in it; give the session key with --key-file (or --insecure "
+                                "to run without one)");
+  return options;
 }
 
 void AddSessionFlags(CLI::App& app, SessionFlags* f) {

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/session_config.h"
+#include "services/wire/transport.h"
 
 namespace cred {
 
@@ -24,9 +25,16 @@ void AddDomainFlags(CLI::App& app, DomainFlags* flags);
 nlohmann::json DomainConfigFromFlags(const DomainFlags& flags);
 
 struct TransportFlags {
-  std::string url;  // empty: the command's default
+  std::string url;       // empty: the command's default
+  std::string key_file;  // the session key (docs/security.md); empty: none
+  bool insecure = false; // udpm beyond this host without a key, knowingly
 };
 void AddTransportFlags(CLI::App& app, TransportFlags* flags, const std::string& default_help);
+// The transport the flags ask for: the URL (default_url when none is given)
+// and the key read from --key-file. Throws InvalidArgument for a udpm URL
+// with ttl > 0 (other hosts hear it) and no key, unless --insecure.
+LcmTransport::Options TransportOptionsFromFlags(const TransportFlags& flags,
+                                                const std::string& default_url);
 
 // The LCM URL for multi-process sessions: host-only (ttl=0), so a session
 // stays off the lab network unless a deployment asks for ttl=1 (docs/deploy.md).

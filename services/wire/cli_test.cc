@@ -3,7 +3,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include "common/check.h"
+#include "domains/registry.h"
 
 namespace cred {
 namespace {
@@ -63,6 +66,27 @@ TEST(DomainConfigFromFlags, RejectsNavigationFlagsForOtherDomains) {
   EXPECT_THAT(ErrorOf(flags), HasSubstr("navigation flags"));
   flags.domain = "navigation";
   EXPECT_THAT(ErrorOf(flags), HasSubstr("--start must be an OSM node id or \"lat,lon\""));
+}
+
+}  // namespace
+}  // namespace cred
+
+namespace cred {
+namespace {
+
+// Two sessions started with the same flags in the same second (or the same
+// microsecond on two hosts) get distinct ids.
+TEST(SessionConfigFromFlags, DefaultSessionIdsAreUnique) {
+  const nlohmann::json config = {{"name", "navigation"}};
+  const auto domain = MakeDomain(config);
+  SessionFlags flags;
+  std::set<std::string> ids;
+  for (int i = 0; i < 50; ++i) ids.insert(SessionConfigFromFlags(flags, config, *domain).session_id);
+  EXPECT_EQ(ids.size(), 50u);
+  EXPECT_THAT(*ids.begin(), ::testing::MatchesRegex(
+                                "navigation-CRED-s0-[0-9]{8}T[0-9]{6}\\.[0-9]{6}Z-[0-9a-f]{4}"));
+  flags.session_id = "given";
+  EXPECT_EQ(SessionConfigFromFlags(flags, config, *domain).session_id, "given");
 }
 
 }  // namespace

@@ -18,12 +18,21 @@ namespace cred {
 class Heartbeater {
  public:
   struct Options {
-    std::string role;         // kPlannerWorkerRole, kBeliefSamplerRole, ...
-    std::string sender;       // the header's sender
+    std::string role;    // kPlannerWorkerRole, kBeliefSamplerRole, ...
+    std::string sender;  // the header's sender
     int period_ms = 200;
     std::string worker_id;    // planner workers only
     std::string domain;       // planner workers only
     std::string fingerprint;  // planner workers only
+
+    // A service other than a planner worker.
+    static Options Service(std::string role, std::string sender, int period_ms) {
+      Options o;
+      o.role = std::move(role);
+      o.sender = std::move(sender);
+      o.period_ms = period_ms;
+      return o;
+    }
   };
   // Called before each beat with the beat so far (header session "", state
   // idle, nothing pending); sets what the owner knows. Must not block.

@@ -37,6 +37,15 @@ inline constexpr int kDatagramBytes = 65000;
 // Array counts in the CRED types are int16_t.
 inline constexpr int kMaxMessageCount = 32767;
 
+// The senders whose messages each role accepts (docs/security.md): only the
+// designer announces, queries, closes rounds and ends sessions; only the
+// collector answers; only the sampler publishes beliefs; only the recorder
+// acknowledges. Planner workers speak under their worker ids.
+inline constexpr char kDesignerSender[] = "designer";
+inline constexpr char kBeliefSamplerSender[] = "belief-sampler";
+inline constexpr char kCollectorSender[] = "preference-collector";
+inline constexpr char kRecorderSender[] = "recorder";
+
 // The roles services announce in their heartbeats (heartbeat_t::role).
 inline constexpr char kPlannerWorkerRole[] = "planner-worker";
 inline constexpr char kBeliefSamplerRole[] = "belief-sampler";

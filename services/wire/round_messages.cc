@@ -130,4 +130,9 @@ std::string CheckHeader(const header_t& header, const std::string& session_id, i
   return "";
 }
 
+std::string CheckSender(const header_t& header, const char* expected) {
+  if (header.sender == expected) return "";
+  return "sent by '" + header.sender.substr(0, 64) + "'; only '" + expected + "' may send it";
+}
+
 }  // namespace cred

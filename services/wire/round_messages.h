@@ -28,4 +28,8 @@ Query FromMessage(const query_t& message, int expected_features);
 std::string CheckHeader(const header_t& header, const std::string& session_id, int min_round,
                         int max_round);
 
+// "" when the header's sender is `expected` (the one role that may send this
+// message), else why not.
+std::string CheckSender(const header_t& header, const char* expected);
+
 }  // namespace cred

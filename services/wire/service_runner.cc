@@ -26,7 +26,7 @@ int RunService(const std::string& name, const std::function<void(Transport&)>& b
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   try {
-    LcmTransport transport(flags.url.empty() ? std::string(kDefaultUdpmUrl) : flags.url);
+    LcmTransport transport(TransportOptionsFromFlags(flags, kDefaultUdpmUrl));
     transport.Start();
     body(transport);
     transport.Stop();

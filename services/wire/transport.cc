@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cstring>
 #include <lcm/lcm-cpp.hpp>
 #include <utility>
 
@@ -82,7 +83,13 @@ struct LcmTransport::Entry {
     auto* entry = static_cast<Entry*>(user_data);
     std::lock_guard<std::recursive_mutex> lock(entry->call_mutex);
     if (!entry->active) return;
-    const RawView raw{channel, static_cast<const uint8_t*>(buffer->data), buffer->data_size,
+    size_t size = buffer->data_size;
+    if (entry->owner->authenticator_) {
+      const std::optional<size_t> body = entry->owner->Authenticate(channel, buffer);
+      if (!body) return;
+      size = *body;
+    }
+    const RawView raw{channel, static_cast<const uint8_t*>(buffer->data), size,
                       buffer->recv_utime};
     t_in_handler = true;
     try {
@@ -107,6 +114,7 @@ LcmTransport::LcmTransport(Options options) : options_(std::move(options)) {
                  "empty LCM URL (use memq:// in one process or udpm://... across processes)");
   CRED_CHECK_ARG(options_.dispatch_poll_ms >= 1,
                  "dispatch_poll_ms must be >= 1, got " << options_.dispatch_poll_ms);
+  if (options_.key) authenticator_ = std::make_unique<MessageAuthenticator>(*options_.key);
   lcm_ = std::make_unique<lcm::LCM>(options_.url);
   if (!lcm_->good()) {
     lcm_.reset();
@@ -124,11 +132,47 @@ LcmTransport::~LcmTransport() {
   retired_.clear();
 }
 
+std::optional<size_t> LcmTransport::Authenticate(const char* channel,
+                                                 const lcm_recv_buf_t* buffer) {
+  const auto* data = static_cast<const uint8_t*>(buffer->data);
+  const size_t size = buffer->data_size;
+  std::array<uint8_t, 32> mac{};
+  if (size >= 32) std::memcpy(mac.data(), data + size - 32, 32);
+  if (verdict_.data == buffer->data && verdict_.recv_utime == buffer->recv_utime &&
+      verdict_.mac == mac) {
+    return verdict_.body;  // the same message, dispatched to another subscription
+  }
+  std::string reason;
+  verdict_ = {buffer->data, buffer->recv_utime, mac,
+              authenticator_->Open(channel, data, size, &reason)};
+  if (!verdict_.body) {
+    ++rejections_unlogged_;
+    const int64_t now = NowUtime();
+    if (now - last_rejection_log_utime_ >= 1000000) {
+      spdlog::warn("dropped {} message(s) that failed authentication; the last on {}: {}",
+                   rejections_unlogged_, channel, reason);
+      last_rejection_log_utime_ = now;
+      rejections_unlogged_ = 0;
+    }
+  }
+  return verdict_.body;
+}
+
+MessageAuthenticator::Stats LcmTransport::authentication_stats() const {
+  return authenticator_ ? authenticator_->stats() : MessageAuthenticator::Stats{};
+}
+
 void LcmTransport::DoPublish(const std::string& channel, const void* data, size_t size) {
   int status;
   {
     std::lock_guard<std::mutex> lock(publish_mutex_);
-    status = lcm_->publish(channel, data, static_cast<unsigned int>(size));
+    if (authenticator_) {
+      const std::vector<uint8_t> sealed =
+          authenticator_->Seal(channel, static_cast<const uint8_t*>(data), size);
+      status = lcm_->publish(channel, sealed.data(), static_cast<unsigned int>(sealed.size()));
+    } else {
+      status = lcm_->publish(channel, data, static_cast<unsigned int>(size));
+    }
   }
   if (status != 0) {
     throw TransportError("publishing " + std::to_string(size) + " bytes on " + channel + " via " +

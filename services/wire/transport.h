@@ -23,9 +23,11 @@
 #include <cstdint>
 #include <cstring>
 #include <functional>
+#include <array>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -33,11 +35,14 @@
 #include <vector>
 
 #include "common/check.h"
+#include "services/wire/message_authenticator.h"
 #include "services/wire/messages.h"
 
 namespace lcm {
 class LCM;
 }
+struct _lcm_recv_buf_t;
+typedef struct _lcm_recv_buf_t lcm_recv_buf_t;
 
 namespace cred {
 
@@ -148,11 +153,14 @@ class Transport {
 class LcmTransport final : public Transport {
  public:
   struct Options {
-    // memq:// (one process), udpm://239.255.76.67:7667?ttl=1 (a lab network), ...
+    // memq:// (one process), udpm://239.255.76.67:7667?ttl=0 (this host), ...
     std::string url = "memq://";
     // How long the dispatch thread waits for a message before checking
     // whether Stop() was called; bounds Stop()'s latency.
     int dispatch_poll_ms = 50;
+    // The session key: every message published is signed, and only messages
+    // signed with it reach a handler (services/wire/message_authenticator.h).
+    std::optional<MessageAuthenticator::Key> key;
   };
 
   // Throws TransportError naming the URL when LCM cannot be created (unknown
@@ -168,6 +176,9 @@ class LcmTransport final : public Transport {
   void Start() override;
   void Stop() override;
   bool running() const override { return running_.load(); }
+  // Whether messages are signed and checked, and what the checks dropped.
+  bool authenticated() const { return authenticator_ != nullptr; }
+  MessageAuthenticator::Stats authentication_stats() const;
 
   struct Entry;  // one subscription; defined in transport.cc
 
@@ -182,6 +193,20 @@ class LcmTransport final : public Transport {
   void DispatchLoop();
 
   Options options_;
+  std::unique_ptr<MessageAuthenticator> authenticator_;
+  // The verdict on the message being dispatched: LCM hands the same buffer to
+  // every subscription of its channel, and only the first may check it (the
+  // replay window would refuse the others). Dispatch thread only.
+  struct Verdict {
+    const void* data = nullptr;
+    int64_t recv_utime = 0;
+    std::array<uint8_t, 32> mac{};
+    std::optional<size_t> body;
+  } verdict_;
+  int64_t last_rejection_log_utime_ = 0;  // rejections are logged at most once a second
+  int64_t rejections_unlogged_ = 0;
+  // Checks an incoming message; the size without the trailer, or nullopt.
+  std::optional<size_t> Authenticate(const char* channel, const lcm_recv_buf_t* buffer);
   // Subscriptions outlive lcm_ (declared first, destroyed last): LCM's C
   // side holds raw pointers to them until lcm_destroy.
   mutable std::mutex subscriptions_mutex_;
