@@ -789,6 +789,15 @@ int64_t SessionStore::CountRounds(const std::string& session_id) const {
   return count.Step() ? count.Int(0) : 0;
 }
 
+std::vector<int> SessionStore::RoundNumbers(const std::string& session_id) const {
+  std::lock_guard<std::mutex> lock(*mutex_);
+  Statement select(db_, path_, "SELECT round FROM rounds WHERE session_id = ? ORDER BY round");
+  select.Bind(1, session_id);
+  std::vector<int> rounds;
+  while (select.Step()) rounds.push_back(static_cast<int>(select.Int(0)));
+  return rounds;
+}
+
 bool SessionStore::ReopenSession(const std::string& session_id) {
   std::lock_guard<std::mutex> lock(*mutex_);
   Statement update(db_, path_,

@@ -177,8 +177,9 @@ class SessionStore {
   // The session's rounds in round order.
   std::vector<RoundRecord> LoadRounds(const std::string& session_id) const;
   std::optional<RoundRecord> LoadRound(const std::string& session_id, int round) const;
-  // How many rounds of the session are stored.
+  // How many rounds of the session are stored, and which (ascending).
   int64_t CountRounds(const std::string& session_id) const;
+  std::vector<int> RoundNumbers(const std::string& session_id) const;
   // The highest-numbered stored round: where a restarted service resumes.
   std::optional<RoundRecord> LastRound(const std::string& session_id) const;
   // The session's raw messages in the order they were received (utime; ties

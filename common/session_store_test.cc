@@ -207,6 +207,7 @@ TEST_F(SessionStoreTest, InterruptedAndAbortedSessionsReopenCompletedOnesDoNot) 
   store.FinishSession("s1", SessionStatus::kIncomplete, 9, 2, "missing rounds: 3");
   EXPECT_EQ(store.LoadSession("s1")->status, SessionStatus::kIncomplete);
   EXPECT_EQ(store.CountRounds("s1"), 0);
+  EXPECT_TRUE(store.RoundNumbers("s1").empty());
 }
 
 TEST_F(SessionStoreTest, OpenFailuresNameThePath) {
@@ -311,6 +312,8 @@ TEST_F(SessionStoreTest, RoundsAndMessagesRoundTrip) {
   for (int r = 0; r < 3; ++r) ExpectSameRound(rounds[r], Round(r));
   ExpectSameRound(*store.LoadRound("s1", 1), Round(1));
   ExpectSameRound(*store.LastRound("s1"), Round(2));
+  EXPECT_EQ(store.RoundNumbers("s1"), (std::vector<int>{0, 1, 2}));
+  EXPECT_EQ(store.CountRounds("s1"), 3);
   EXPECT_FALSE(store.LoadRound("s1", 7));
   EXPECT_FALSE(store.LastRound("other"));
 

@@ -263,7 +263,9 @@ if want abort; then
       case $kind in
         sampler) expect_status=aborted; expect_reason='belief sampler' ;;
         collector) expect_status=aborted; expect_reason='preference collector' ;;
-        recorder) expect_status=running; expect_reason='recorder' ;;  # no one left to write
+        # No one is left to write: the session stays running, or has no row
+        # when the recorder died before it acknowledged the session.
+        recorder) expect_status=running; expect_reason='recorder' ;;
       esac
       reason=$(detail_of "$db" "$session")
       [ "$kind" = recorder ] && reason=$(grep -o 'no progress.*' "$trial_dir/designer.log" | tail -1)
@@ -271,7 +273,7 @@ if want abort; then
         pass "the session had finished before the SIGKILL at $delay_ms ms"
       elif [ "$designer_status" = -1 ] || [ "$designer_status" = 0 ]; then
         fail "designer exit $designer_status, expected a non-zero exit within the deadline"
-      elif [ "$status" != "$expect_status" ]; then
+      elif [ "$status" != "$expect_status" ] && ! { [ "$kind" = recorder ] && [ -z "$status" ]; }; then
         fail "status '$status', expected $expect_status"
       elif [[ "$reason" != *"$expect_reason"* ]]; then
         fail "the reason does not name the $expect_reason: $reason"

@@ -622,6 +622,11 @@ void Designer::Watchdog() {
         if (summary_.error.empty()) summary_.error = reason;
         finished_ = true;
         SetPhase(Phase::kDone);
+      } else if (phase_ == Phase::kRecorder) {
+        // The recorder is what is silent: no one is left to acknowledge the end.
+        EndLocked(session_end_t::WHY_ABORTED, reason);
+        finished_ = true;
+        SetPhase(Phase::kDone);
       } else {
         EndLocked(session_end_t::WHY_ABORTED, reason);
       }

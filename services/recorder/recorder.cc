@@ -495,8 +495,8 @@ void Recorder::OnSessionEnd(Event& event) {
   int stored = 0;
   if (status == SessionStatus::kCompleted) {
     std::vector<bool> have(static_cast<size_t>(std::max(0, state.num_rounds)) + 1, false);
-    for (const RoundRecord& r : store_.LoadRounds(id)) {
-      if (r.round >= 1 && r.round <= state.num_rounds) have[static_cast<size_t>(r.round)] = true;
+    for (const int r : store_.RoundNumbers(id)) {  // not the rounds: a long session's are MBs
+      if (r >= 1 && r <= state.num_rounds) have[static_cast<size_t>(r)] = true;
     }
     std::string missing;
     for (int k = 1; k <= state.num_rounds; ++k) {
