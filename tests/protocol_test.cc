@@ -205,17 +205,8 @@ TEST_F(ProtocolTest, AResumedDesignerAsksOnlyTheRoundsNotStored) {
   // Everything restarts: a fresh sampler (no answers) and collector. The new
   // designer continues from the stored rounds.
   Pipeline p(db);
-  std::vector<Designer::RoundReport> resume;
-  for (const RoundRecord& r : SessionStore::Open(db).LoadRounds("s")) {
-    Designer::RoundReport report;
-    report.round = r.round;
-    report.query.theta = r.theta;
-    report.query.a = r.a;
-    report.query.b = r.b;
-    report.answer = r.answer;
-    report.belief_mean = r.belief_mean;
-    resume.push_back(report);
-  }
+  const std::vector<Designer::RoundReport> resume =
+      Designer::ReportsFromStore(SessionStore::Open(db).LoadRounds("s"));
   const size_t resumed = resume.size();
   const Designer::Summary s = p.Run(p.Config("s"), {}, resume);
   ASSERT_TRUE(s.completed) << s.error;

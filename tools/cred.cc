@@ -115,28 +115,6 @@ class TerminationWatch {
   std::thread thread_;
 };
 
-// The rounds of a stored session as the designer reports them.
-std::vector<Designer::RoundReport> ReportsFromStore(const std::vector<RoundRecord>& rounds) {
-  std::vector<Designer::RoundReport> out;
-  for (const RoundRecord& r : rounds) {
-    Designer::RoundReport report;
-    report.round = r.round;
-    report.query.method = ParseMethod(r.method);
-    report.query.theta = r.theta;
-    report.query.a = r.a;
-    report.query.b = r.b;
-    report.query.info_gain = r.info_gain;
-    report.query.environments_evaluated = r.environments_evaluated;
-    report.query.generation_ms = r.generation_ms;
-    report.answer = r.answer;
-    report.belief_mean = r.belief_mean;
-    report.accuracy = r.accuracy;
-    report.wall_ms = r.wall_ms;
-    out.push_back(std::move(report));
-  }
-  return out;
-}
-
 // The session to resume from `db`: `session`, or the newest one not completed.
 SessionRecord SessionToResume(const SessionStore& store, const std::string& session) {
   if (!session.empty()) {
@@ -174,7 +152,7 @@ int Run(const RunFlags& flags, TerminationWatch* termination_watch) {
     resumed = SessionToResume(store, flags.resume_session);
     CRED_CHECK_ARG(resumed->status != SessionStatus::kCompleted,
                    "--resume: session '" << resumed->id << "' is already completed");
-    resumed_rounds = ReportsFromStore(store.LoadRounds(resumed->id));
+    resumed_rounds = Designer::ReportsFromStore(store.LoadRounds(resumed->id));
     for (size_t i = 0; i < resumed_rounds.size(); ++i) {
       CRED_CHECK_ARG(resumed_rounds[i].round == static_cast<int>(i) + 1,
                      "--resume: session '" << resumed->id << "' lacks round " << i + 1

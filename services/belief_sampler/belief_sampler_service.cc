@@ -65,7 +65,7 @@ void BeliefSamplerService::PublishBeliefLocked(size_t num_answers) {
 
 void BeliefSamplerService::OnSessionStart(const session_start_t& start) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (const std::string bad = CheckSender(start.header, kDesignerSender); !bad.empty()) {
+  if (const std::string bad = CheckSender(start.header, channels::kSessionStart); !bad.empty()) {
     return Reject(channels::kSessionStart, start.header, bad);
   }
   if (!options_.session_filter.empty() && start.header.session_id != options_.session_filter) {
@@ -121,7 +121,7 @@ void BeliefSamplerService::OnQuery(const query_t& query) {
     return;  // a re-sent query of a round already answered
   }
   std::string bad = CheckHeader(query.header, session_id_, next_round, next_round);
-  if (bad.empty()) bad = CheckSender(query.header, kDesignerSender);
+  if (bad.empty()) bad = CheckSender(query.header, channels::kQuery);
   if (bad.empty()) bad = validator_.Check(query);
   if (!bad.empty()) return Reject(channels::kQuery, query.header, bad);
   try {
@@ -141,7 +141,7 @@ void BeliefSamplerService::OnPreference(const preference_t& preference) {
     return;  // a duplicate of an answer already used
   }
   std::string bad = CheckHeader(preference.header, session_id_, next_round, next_round);
-  if (bad.empty()) bad = CheckSender(preference.header, kCollectorSender);
+  if (bad.empty()) bad = CheckSender(preference.header, channels::kPreference);
   if (bad.empty()) bad = validator_.Check(preference);
   if (!bad.empty()) return Reject(channels::kPreference, preference.header, bad);
   auto q = queries_.find(next_round);
@@ -166,7 +166,7 @@ void BeliefSamplerService::OnPreference(const preference_t& preference) {
 
 void BeliefSamplerService::OnSessionEnd(const session_end_t& end) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (end.header.session_id == session_id_ && CheckSender(end.header, kDesignerSender).empty() &&
+  if (end.header.session_id == session_id_ && CheckSender(end.header, channels::kSessionEnd).empty() &&
       validator_.Check(end).empty()) {
     session_ended_ = true;
   }
@@ -175,7 +175,7 @@ void BeliefSamplerService::OnSessionEnd(const session_end_t& end) {
 void BeliefSamplerService::OnHistory(const history_t& history) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (history.header.session_id != session_id_ || session_id_.empty()) return;
-  if (std::string bad = CheckSender(history.header, kDesignerSender);
+  if (std::string bad = CheckSender(history.header, channels::kHistory);
       !bad.empty() || !(bad = validator_.Check(history)).empty()) {
     return Reject(channels::kHistory, history.header, bad);
   }

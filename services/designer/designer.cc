@@ -79,12 +79,33 @@ Designer::~Designer() {
   subscriptions_.Clear();
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    finished_ = true;
     phase_ = Phase::kDone;
   }
   cv_.notify_all();
   if (watchdog_.joinable()) watchdog_.join();
   queue_.reset();
+}
+
+std::vector<Designer::RoundReport> Designer::ReportsFromStore(
+    const std::vector<RoundRecord>& rounds) {
+  std::vector<RoundReport> out;
+  for (const RoundRecord& r : rounds) {
+    RoundReport report;
+    report.round = r.round;
+    report.query.method = ParseMethod(r.method);
+    report.query.theta = r.theta;
+    report.query.a = r.a;
+    report.query.b = r.b;
+    report.query.info_gain = r.info_gain;
+    report.query.environments_evaluated = r.environments_evaluated;
+    report.query.generation_ms = r.generation_ms;
+    report.answer = r.answer;
+    report.belief_mean = r.belief_mean;
+    report.accuracy = r.accuracy;
+    report.wall_ms = r.wall_ms;
+    out.push_back(std::move(report));
+  }
+  return out;
 }
 
 int64_t Designer::rejected() const {
@@ -115,10 +136,10 @@ void Designer::SetPhase(Phase phase) {
   cv_.notify_all();
 }
 
-session_start_t Designer::AnnouncementLocked() const {
+session_start_t Designer::AnnouncementLocked() {
   const SessionConfig& c = options_.config;
   session_start_t m{};
-  m.header = const_cast<HeaderStamper&>(stamper_).Make(c.session_id, 0);
+  m.header = stamper_.Make(c.session_id, 0);
   m.domain = domain_.name();
   m.method = MethodName(c.generator.method);
   m.seed = static_cast<int64_t>(c.seed);
@@ -172,8 +193,8 @@ void Designer::OnAck(const ack_t& ack) {
   if (!started_ || phase_ == Phase::kDone || ack.header.session_id != options_.config.session_id) {
     return;
   }
-  if (std::string bad = CheckSender(ack.header, kRecorderSender); !bad.empty() ||
-                                                                  !(bad = validator_.Check(ack)).empty()) {
+  if (std::string bad = CheckSender(ack.header, channels::kAck);
+      !bad.empty() || !(bad = validator_.Check(ack)).empty()) {
     return Reject(channels::kAck, ack.header, bad);
   }
   const std::string& id = options_.config.session_id;
@@ -199,7 +220,6 @@ void Designer::OnAck(const ack_t& ack) {
       spdlog::error("{}: {}", options_.sender, refusal);
       summary_.completed = false;
       summary_.error = refusal;
-      finished_ = true;
       SetPhase(Phase::kDone);
       return;
     }
@@ -230,7 +250,6 @@ void Designer::OnAck(const ack_t& ack) {
         StartRound(belief);
       }
     } else if (phase_ == Phase::kEnding && end_acknowledged_ && unacknowledged_.empty()) {
-      finished_ = true;
       SetPhase(Phase::kDone);
     }
     cv_.notify_all();
@@ -246,7 +265,6 @@ void Designer::OnAck(const ack_t& ack) {
     end_acknowledged_ = true;
     // Rounds still unacknowledged (an interrupted session) are waited for too.
     if (unacknowledged_.empty()) {
-      finished_ = true;
       SetPhase(Phase::kDone);
     }
   }
@@ -254,13 +272,13 @@ void Designer::OnAck(const ack_t& ack) {
 
 void Designer::OnPreference(const preference_t& preference) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (finished_ || phase_ == Phase::kDone) return;
+  if (phase_ == Phase::kDone) return;
   if (preference.header.session_id == options_.config.session_id &&
       (preference.header.round < round_ || (answer_ && preference.header.round == round_))) {
     return;  // a duplicate, or a repeat of an answer we hold
   }
   std::string bad = CheckHeader(preference.header, options_.config.session_id, round_, round_);
-  if (bad.empty()) bad = CheckSender(preference.header, kCollectorSender);
+  if (bad.empty()) bad = CheckSender(preference.header, channels::kPreference);
   if (bad.empty()) bad = validator_.Check(preference);
   if (bad.empty() && phase_ != Phase::kAnswer)
     bad = "the query of this round has not been published";
@@ -313,10 +331,10 @@ void Designer::SendHistory(int from_answer) {
 }
 
 void Designer::HandleBelief(const belief_t& message) {
-  if (finished_ || !started_ || phase_ == Phase::kDone || phase_ == Phase::kEnding) return;
+  if (!started_ || phase_ == Phase::kDone || phase_ == Phase::kEnding) return;
   const std::string& session = options_.config.session_id;
   const int held = static_cast<int>(summary_.rounds.size());
-  if (const std::string bad = CheckSender(message.header, kBeliefSamplerSender); !bad.empty()) {
+  if (const std::string bad = CheckSender(message.header, channels::kBelief); !bad.empty()) {
     return Reject(channels::kBelief, message.header, bad);
   }
   if (message.header.session_id == session && message.num_answers >= 0) {
@@ -430,7 +448,7 @@ void Designer::BuildQuery(int round, const Belief& belief) {
     const query_t message = ToMessage(query, stamper_.Make(options_.config.session_id, round));
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (finished_ || phase_ != Phase::kBuilding || round != round_) return;
+      if (phase_ != Phase::kBuilding || round != round_) return;
       query_ = std::move(query);
       query_message_ = message;
       SetPhase(Phase::kAnswer);
@@ -463,7 +481,6 @@ void Designer::EndLocked(int8_t why, const std::string& detail) {
   if (options_.require_recorder) {
     SetPhase(Phase::kEnding);
   } else {
-    finished_ = true;
     SetPhase(Phase::kDone);
   }
 }
@@ -473,7 +490,6 @@ void Designer::Interrupt(const std::string& why) {
   if (!started_) {
     summary_.interrupted = true;
     summary_.error = why;
-    finished_ = true;
     SetPhase(Phase::kDone);
     return;
   }
@@ -614,18 +630,15 @@ void Designer::Watchdog() {
         spdlog::error("{}: {}", options_.sender, reason);
         summary_.completed = false;
         summary_.error = reason + "; is cred-recorder running on this LCM URL?";
-        finished_ = true;
         SetPhase(Phase::kDone);
       } else if (phase_ == Phase::kEnding) {
         spdlog::error("{}: {}", options_.sender, reason);
         summary_.completed = false;
         if (summary_.error.empty()) summary_.error = reason;
-        finished_ = true;
         SetPhase(Phase::kDone);
       } else if (phase_ == Phase::kRecorder) {
         // The recorder is what is silent: no one is left to acknowledge the end.
         EndLocked(session_end_t::WHY_ABORTED, reason);
-        finished_ = true;
         SetPhase(Phase::kDone);
       } else {
         EndLocked(session_end_t::WHY_ABORTED, reason);
@@ -646,7 +659,8 @@ void Designer::Watchdog() {
 
 Designer::Summary Designer::Wait(int timeout_ms) {
   std::unique_lock<std::mutex> lock(mutex_);
-  if (!cv_.wait_for(lock, std::chrono::milliseconds(timeout_ms), [this] { return finished_; })) {
+  if (!cv_.wait_for(lock, std::chrono::milliseconds(timeout_ms),
+                    [this] { return phase_ == Phase::kDone; })) {
     Summary s = summary_;
     s.completed = false;
     s.error = "timed out after " + std::to_string(timeout_ms) + " ms";

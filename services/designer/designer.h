@@ -32,6 +32,7 @@
 #include "common/domain.h"
 #include "common/query_generator.h"
 #include "common/session_config.h"
+#include "common/session_store.h"
 #include "services/wire/message_validator.h"
 #include "services/wire/messages.h"
 #include "services/wire/subscriptions.h"
@@ -96,6 +97,10 @@ class Designer {
     std::vector<RoundReport> rounds;
   };
 
+  // The rounds of a stored session as the designer reports them: what
+  // Options::resume takes (cred run --resume).
+  static std::vector<RoundReport> ReportsFromStore(const std::vector<RoundRecord>& rounds);
+
   // Domain and backend must outlive the designer. on_round is called (from
   // the designer's thread) after each completed round.
   Designer(Transport& transport, const Domain& domain, PlanningBackend& backend, Options options,
@@ -124,7 +129,7 @@ class Designer {
     kAnswer,    // query round_ is out, waiting for its answer
     kRecorder,  // round_ done, waiting for the recorder before the next round
     kEnding,    // SESSION_END out, waiting for its acknowledgement
-    kDone,
+    kDone,      // the Summary is final; the watchdog stops
   };
   struct Unacknowledged {
     round_t round;
@@ -144,7 +149,7 @@ class Designer {
   void SendHistory(int from_answer);
   void EndLocked(int8_t why, const std::string& detail);
   void Reject(const char* channel, const header_t& header, const std::string& reason);
-  session_start_t AnnouncementLocked() const;
+  session_start_t AnnouncementLocked();
   void Watchdog();
   // What is waited for and who is responsible, for reports; "" when nothing.
   std::string WaitingForLocked(Clock::time_point now, bool* responsible_alive) const;
@@ -177,7 +182,6 @@ class Designer {
   session_end_t end_message_{};
   bool end_acknowledged_ = false;
   bool started_ = false;
-  bool finished_ = false;  // Summary final; the watchdog stops
   Summary summary_;
   int64_t rejected_ = 0;
   // Re-send bookkeeping.

@@ -57,7 +57,7 @@ PlannerWorker::~PlannerWorker() {
 }
 
 void PlannerWorker::OnSessionStart(const session_start_t& start) {
-  if (!CheckSender(start.header, kDesignerSender).empty()) return;
+  if (!CheckSender(start.header, channels::kSessionStart).empty()) return;
   if (start.domain != domain_.name() || start.fingerprint.empty() ||
       start.fingerprint == options_.fingerprint) {
     return;
@@ -74,7 +74,7 @@ void PlannerWorker::OnSessionStart(const session_start_t& start) {
 
 void PlannerWorker::OnRequest(const plan_request_t& request) {
   if (request.worker_id != options_.worker_id) return;  // another worker's job
-  if (const std::string bad = CheckSender(request.header, kDesignerSender); !bad.empty()) {
+  if (const std::string bad = CheckSender(request.header, channels::kPlanRequest); !bad.empty()) {
     ++requests_rejected_;
     spdlog::warn("{}: rejected plan request {}: {}", options_.worker_id, request.request_id, bad);
     return;

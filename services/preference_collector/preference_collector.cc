@@ -63,7 +63,7 @@ void PreferenceCollector::OnSessionStart(const session_start_t& start) {
                   start.header.session_id, session_id_);
     return;
   }
-  std::string bad = CheckSender(start.header, kDesignerSender);
+  std::string bad = CheckSender(start.header, channels::kSessionStart);
   if (bad.empty()) bad = MessageValidator().Check(start);
   if (!bad.empty()) {
     ++rejected_;
@@ -101,7 +101,7 @@ void PreferenceCollector::OnSessionStart(const session_start_t& start) {
 
 void PreferenceCollector::OnSessionEnd(const session_end_t& end) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (end.header.session_id == session_id_ && CheckSender(end.header, kDesignerSender).empty() &&
+  if (end.header.session_id == session_id_ && CheckSender(end.header, channels::kSessionEnd).empty() &&
       validator_.Check(end).empty()) {
     session_ended_ = true;
   }
@@ -115,7 +115,7 @@ void PreferenceCollector::OnQuery(const query_t& query) {
                   query.header.session_id);
     return;
   }
-  if (const std::string bad = CheckSender(query.header, kDesignerSender); !bad.empty()) {
+  if (const std::string bad = CheckSender(query.header, channels::kQuery); !bad.empty()) {
     ++rejected_;
     spdlog::warn("{}: rejected {} (round {}): {}", options_.sender, channels::kQuery,
                  query.header.round, bad);

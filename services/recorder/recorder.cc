@@ -11,6 +11,7 @@
 
 #include "common/check.h"
 #include "services/wire/channels.h"
+#include "services/wire/round_messages.h"
 
 namespace cred {
 
@@ -36,16 +37,6 @@ struct Recorder::SessionState {
 };
 
 namespace {
-
-// Who alone may publish on a channel (docs/security.md); nullptr: planner
-// workers, under their ids.
-const char* ExpectedSender(const std::string& channel) {
-  if (channel == channels::kBelief) return kBeliefSamplerSender;
-  if (channel == channels::kPreference) return kCollectorSender;
-  if (channel == channels::kAck) return kRecorderSender;
-  if (channel == channels::kPlanResult || channel == channels::kHeartbeat) return nullptr;
-  return kDesignerSender;
-}
 
 RoundRecord ToRoundRecord(const round_t& m, const query_t* query,
                           const std::optional<RoundRecord>& stored) {
@@ -195,10 +186,7 @@ void Recorder::OnMessage(const char* channel, const RawView& raw) {
   T message{};
   std::string reason = DecodeMessage(raw, &message);
   if (reason.empty()) reason = validator_.Check(message);
-  if (const char* sender = ExpectedSender(channel); reason.empty() && sender != nullptr &&
-                                                    message.header.sender != sender) {
-    reason = "only '" + std::string(sender) + "' may publish it";
-  }
+  if (reason.empty()) reason = CheckSender(message.header, channel);
   if (!reason.empty()) {
     spdlog::warn("recorder: rejected {} from {}: {}", channel,
                  message.header.sender.empty() ? "<unknown>" : message.header.sender, reason);

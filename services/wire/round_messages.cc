@@ -1,5 +1,7 @@
 #include "services/wire/round_messages.h"
 
+#include "services/wire/channels.h"
+
 #include "common/check.h"
 
 namespace cred {
@@ -130,8 +132,17 @@ std::string CheckHeader(const header_t& header, const std::string& session_id, i
   return "";
 }
 
-std::string CheckSender(const header_t& header, const char* expected) {
-  if (header.sender == expected) return "";
+const char* SenderOf(const std::string& channel) {
+  if (channel == channels::kBelief) return kBeliefSamplerSender;
+  if (channel == channels::kPreference) return kCollectorSender;
+  if (channel == channels::kAck) return kRecorderSender;
+  if (channel == channels::kPlanResult || channel == channels::kHeartbeat) return nullptr;
+  return kDesignerSender;
+}
+
+std::string CheckSender(const header_t& header, const std::string& channel) {
+  const char* expected = SenderOf(channel);
+  if (expected == nullptr || header.sender == expected) return "";
   return "sent by '" + header.sender.substr(0, 64) + "'; only '" + expected + "' may send it";
 }
 

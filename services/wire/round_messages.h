@@ -28,8 +28,10 @@ Query FromMessage(const query_t& message, int expected_features);
 std::string CheckHeader(const header_t& header, const std::string& session_id, int min_round,
                         int max_round);
 
-// "" when the header's sender is `expected` (the one role that may send this
-// message), else why not.
-std::string CheckSender(const header_t& header, const char* expected);
+// The one sender that may publish on channel (docs/security.md); nullptr for
+// the channels planner workers publish on under their own ids.
+const char* SenderOf(const std::string& channel);
+// "" when the header's sender may publish on channel (SenderOf), else why not.
+std::string CheckSender(const header_t& header, const std::string& channel);
 
 }  // namespace cred
