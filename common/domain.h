@@ -87,7 +87,12 @@ class Domain {
   // length), or empty when the domain has none.
   virtual Eigen::VectorXd user_study_weights() const { return {}; }
 
-  // An SVG picture of env with up to two trajectories (drawn as A and B).
+  // The unit of each feature, for people reading feature values ("" where a
+  // feature has none); empty when the domain does not say.
+  virtual std::vector<std::string> feature_units() const { return {}; }
+
+  // An SVG picture of env with up to two trajectories (drawn as A and B). A
+  // null entry leaves its slot out: {nullptr, &b} draws B alone, as B.
   virtual std::string DrawSvg(const Environment& env,
                               const std::vector<const Trajectory*>& trajectories) const = 0;
 };

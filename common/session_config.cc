@@ -3,6 +3,7 @@
 #include <vector>
 
 #include "common/check.h"
+#include "common/json_integer.h"
 #include "common/seed.h"
 #include "common/users.h"
 #include "common/domain.h"
@@ -41,7 +42,9 @@ nlohmann::json SessionConfig::ToJson() const {
         {"thin", b.thin},
         {"beta", b.beta}}},
       {"user",
-       {{"kind", user.kind == UserConfig::Kind::kSimulated ? "simulated" : "terminal"},
+       {{"kind", user.kind == UserConfig::Kind::kSimulated  ? "simulated"
+                 : user.kind == UserConfig::Kind::kTerminal ? "terminal"
+                                                            : "web"},
         {"preset", user.preset},
         {"w", ToVector(user.w)},
         {"beta", user.beta},
@@ -58,37 +61,44 @@ SessionConfig SessionConfig::FromJson(const nlohmann::json& json) {
     where = "domain";
     c.domain = json.at("domain");
     where = "rounds";
-    c.rounds = json.at("rounds").get<int>();
+    c.rounds = GetInteger<int>(json.at("rounds"), "rounds");
     where = "seed";
-    c.seed = json.at("seed").get<uint64_t>();
+    c.seed = GetInteger<uint64_t>(json.at("seed"), "seed");
     where = "method";
     c.generator.method = ParseMethod(json.at("method").get<std::string>());
     const auto& g = json.at("generator");
     where = "generator";
-    c.generator.num_candidate_weights = g.at("num_candidate_weights").get<int>();
-    c.generator.num_diverse_weights = g.at("num_diverse_weights").get<int>();
-    c.generator.environment_evaluations = g.at("environment_evaluations").get<int>();
+    c.generator.num_candidate_weights =
+        GetInteger<int>(g.at("num_candidate_weights"), "generator.num_candidate_weights");
+    c.generator.num_diverse_weights =
+        GetInteger<int>(g.at("num_diverse_weights"), "generator.num_diverse_weights");
+    c.generator.environment_evaluations =
+        GetInteger<int>(g.at("environment_evaluations"), "generator.environment_evaluations");
     c.generator.epsilon = g.at("epsilon").get<double>();
     c.generator.beta = g.at("beta").get<double>();
     c.generator.bayesian_optimization.kappa = g.at("bo_kappa").get<double>();
-    c.generator.bayesian_optimization.init_points = g.at("bo_init_points").get<int>();
+    c.generator.bayesian_optimization.init_points =
+        GetInteger<int>(g.at("bo_init_points"), "generator.bo_init_points");
     c.generator.seed = c.seed;
     const auto& b = json.at("belief");
     where = "belief";
-    c.belief.num_samples = b.at("num_samples").get<int>();
-    c.belief.burn_in = b.at("burn_in").get<int>();
-    c.belief.thin = b.at("thin").get<int>();
+    c.belief.num_samples = GetInteger<int>(b.at("num_samples"), "belief.num_samples");
+    c.belief.burn_in = GetInteger<int>(b.at("burn_in"), "belief.burn_in");
+    c.belief.thin = GetInteger<int>(b.at("thin"), "belief.thin");
     c.belief.beta = b.at("beta").get<double>();
     const auto& u = json.at("user");
     where = "user";
     const std::string kind = u.at("kind").get<std::string>();
-    CRED_CHECK_ARG(kind == "simulated" || kind == "terminal",
-                   "user.kind must be \"simulated\" or \"terminal\", got \"" << kind << "\"");
-    c.user.kind = kind == "simulated" ? UserConfig::Kind::kSimulated : UserConfig::Kind::kTerminal;
+    CRED_CHECK_ARG(kind == "simulated" || kind == "terminal" || kind == "web",
+                   "user.kind must be \"simulated\", \"terminal\" or \"web\", got \"" << kind
+                                                                                  << "\"");
+    c.user.kind = kind == "simulated"  ? UserConfig::Kind::kSimulated
+                  : kind == "terminal" ? UserConfig::Kind::kTerminal
+                                       : UserConfig::Kind::kWeb;
     c.user.preset = u.at("preset").get<std::string>();
     c.user.w = FromVector(u.at("w").get<std::vector<double>>());
     c.user.beta = u.at("beta").get<double>();
-    c.user.seed = u.at("seed").get<uint64_t>();
+    c.user.seed = GetInteger<uint64_t>(u.at("seed"), "user.seed");
   } catch (const nlohmann::json::exception& e) {
     CRED_CHECK_ARG(false, "session config: bad or missing '" << where << "': " << e.what());
   }
@@ -116,7 +126,7 @@ uint64_t BeliefSeed(uint64_t session_seed, int num_answers) {
 
 void ResolveUserWeights(const Domain& domain, UserConfig* user) {
   const int d = domain.feature_dim();
-  if (user->kind == UserConfig::Kind::kTerminal) {
+  if (user->kind != UserConfig::Kind::kSimulated) {
     user->w.resize(0);
     return;
   }

@@ -16,14 +16,15 @@ namespace cred {
 
 // Who answers the queries.
 struct UserConfig {
-  enum class Kind { kSimulated, kTerminal };
+  // Simulated, or a person: at a terminal, or at the web collector's page.
+  enum class Kind { kSimulated, kTerminal, kWeb };
   Kind kind = Kind::kSimulated;
   // Simulated users: "default" (resolved to "user-study" where the domain
   // has one, else "kmeans:0"), "user-study" (the domain's user-study ground truth),
   // "kmeans:<i>" (the i-th of the 10 K-means ground truths, i in 0..9), or
   // "custom" (w given explicitly).
   std::string preset = "user-study";
-  Eigen::VectorXd w;  // resolved, unit length; empty for terminal users
+  Eigen::VectorXd w;  // resolved, unit length; empty for a person
   double beta = 0.0;  // 0: noiseless; > 0: Boltzmann-rational with this β
   uint64_t seed = 0;  // Boltzmann draws
 };

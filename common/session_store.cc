@@ -179,6 +179,8 @@ CREATE TABLE IF NOT EXISTS rounds (
   generation_ms REAL NOT NULL,
   environments_evaluated INTEGER NOT NULL,
   utime INTEGER NOT NULL,
+  response_ms REAL,
+  answer_source TEXT,
   PRIMARY KEY (session_id, round)
 );
 CREATE TABLE IF NOT EXISTS messages (
@@ -196,12 +198,13 @@ CREATE INDEX IF NOT EXISTS messages_by_digest ON messages (session_id, digest);
 constexpr const char* kRoundColumns =
     "session_id, round, method, theta, features_a, features_b, trajectory_a, trajectory_b, "
     "info_gain, answer, belief_mean, accuracy, wall_ms, generation_ms, environments_evaluated, "
-    "utime";
+    "response_ms, answer_source, utime";
 // Names of kRoundColumns, for conflict messages.
 const char* const kRoundColumnNames[] = {
     "session_id", "round",       "method",   "theta",   "features_a",    "features_b",
     "trajectory_a", "trajectory_b", "info_gain", "answer", "belief_mean", "accuracy",
-    "wall_ms",    "generation_ms", "environments_evaluated", "utime"};
+    "wall_ms",    "generation_ms", "environments_evaluated", "response_ms", "answer_source",
+    "utime"};
 
 constexpr const char* kSessionColumns =
     "id, placeholder, domain, method, seed, config, feature_names, theta_dim, num_rounds, "
@@ -284,6 +287,8 @@ std::vector<Value> RoundValues(const RoundRecord& r) {
           r.wall_ms,
           r.generation_ms,
           int64_t{r.environments_evaluated},
+          r.response_ms ? Value(*r.response_ms) : Value(std::monostate()),
+          r.answer_source.empty() ? Value(std::monostate()) : Value(r.answer_source),
           r.utime};
 }
 
@@ -303,7 +308,9 @@ RoundRecord RoundFromRow(const Statement& s) {
   r.wall_ms = s.Real(12);
   r.generation_ms = s.Real(13);
   r.environments_evaluated = static_cast<int>(s.Int(14));
-  r.utime = s.Int(15);
+  if (!s.IsNull(15)) r.response_ms = s.Real(15);
+  if (!s.IsNull(16)) r.answer_source = s.Text(16);
+  r.utime = s.Int(17);
   return r;
 }
 
@@ -440,6 +447,8 @@ void ValidateRound(const RoundRecord& r) {
   CheckFiniteNonNegative(r.wall_ms, what + " wall_ms");
   CheckFiniteNonNegative(r.generation_ms, what + " generation_ms");
   CRED_CHECK_ARG(r.environments_evaluated >= 0, what << ": negative environments_evaluated");
+  if (r.response_ms) CheckFiniteNonNegative(*r.response_ms, what + " response_ms");
+  CRED_CHECK_ARG(r.answer_source.size() <= 64, what << ": answer_source longer than 64 bytes");
   CRED_CHECK_ARG(r.utime >= 0, what << ": negative utime");
 }
 
@@ -479,6 +488,34 @@ void MigrateFromVersion1(sqlite3* db, const std::string& path) {
   Exec(db, path, "DROP TABLE sessions");
   Exec(db, path, "ALTER TABLE sessions_v2 RENAME TO sessions");
   Exec(db, path, "UPDATE schema_version SET version = 2");
+  transaction.Commit();
+}
+
+// Version 3 adds the answerer's response time and source to rounds; rounds
+// stored before have neither (NULL).
+void MigrateFromVersion2(sqlite3* db, const std::string& path) {
+  {
+    Statement table(db, path,
+                    "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = "
+                    "'schema_version'");
+    if (!table.Step() || table.Int(0) == 0) return;  // a new database
+  }
+  {
+    Statement version(db, path, "SELECT version FROM schema_version");
+    if (!version.Step() || version.Int(0) != 2) return;
+  }
+  bool has_rounds = false;
+  {
+    Statement table(db, path,
+                    "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'rounds'");
+    has_rounds = table.Step() && table.Int(0) > 0;
+  }
+  Transaction transaction(db, path);
+  if (has_rounds) {  // else the schema creates it with both columns
+    Exec(db, path, "ALTER TABLE rounds ADD COLUMN response_ms REAL");
+    Exec(db, path, "ALTER TABLE rounds ADD COLUMN answer_source TEXT");
+  }
+  Exec(db, path, "UPDATE schema_version SET version = 3");
   transaction.Commit();
 }
 
@@ -554,6 +591,7 @@ SessionStore SessionStore::Open(const std::string& path, Options options) {
     // power cut too; one fsync per round is nothing next to a round's seconds.
     Exec(db, store.path_, "PRAGMA synchronous=FULL");
     MigrateFromVersion1(db, store.path_);
+    MigrateFromVersion2(db, store.path_);
     Exec(db, store.path_, "PRAGMA foreign_keys=ON");
     Transaction transaction(db, store.path_);
     Exec(db, store.path_, (std::string(kSchemaHead) + kSessionsColumns + kSchemaTail).c_str());
@@ -706,7 +744,7 @@ SessionStore::CommitSummary SessionStore::CommitRound(const RoundRecord& round,
   } else {
     Statement insert(db_, path_,
                      (std::string("INSERT INTO rounds (") + kRoundColumns +
-                      ") VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)")
+                      ") VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)")
                          .c_str());
     insert.BindAll(values).Step();
     summary.round_inserted = true;

@@ -102,6 +102,11 @@ struct RoundRecord {
   double wall_ms = 0;
   double generation_ms = 0;
   int environments_evaluated = 0;
+  // The answerer's response time (a web page measures it in the browser) and
+  // who answered ("simulated", "terminal", "web"); unknown in rounds stored
+  // by schema version 2.
+  std::optional<double> response_ms;
+  std::string answer_source;
   int64_t utime = 0;      // when the round was completed (its ROUND header)
 };
 
@@ -116,7 +121,7 @@ struct RawMessage {
 class SessionStore {
  public:
   // Version 1 files are migrated on open.
-  static constexpr int kSchemaVersion = 2;
+  static constexpr int kSchemaVersion = 3;
 
   struct Options {
     // How long a write waits for another connection's transaction.

@@ -180,12 +180,47 @@ TEST_F(SessionStoreTest, VersionOneFilesAreMigratedOnOpen) {
     sqlite3_close(db);
   }
   SessionStore store = SessionStore::Open(Path());
-  EXPECT_EQ(QueryText(Path(), "SELECT version FROM schema_version"), "2");
+  EXPECT_EQ(QueryText(Path(), "SELECT version FROM schema_version"), "3");
   const auto old = store.LoadSession("old");
   ASSERT_TRUE(old.has_value());
   EXPECT_EQ(old->feature_names, (std::vector<std::string>{"a", "b"}));
   store.FinishSession("old", SessionStatus::kInterrupted, 200, 1, "interrupted by SIGINT");
   EXPECT_EQ(store.LoadSession("old")->status, SessionStatus::kInterrupted);
+  EXPECT_EQ(store.CheckIntegrity(), "ok");
+}
+
+// Version 2 rounds have no response time or answer source: they migrate
+// with neither, and new rounds store both.
+TEST_F(SessionStoreTest, VersionTwoFilesGainResponseTimesOnOpen) {
+  {
+    SessionStore store = SessionStore::Open(Path());
+    store.UpsertSession(Session());
+    store.CommitRound(Round(0), {});
+  }
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(Path().c_str(), &db), SQLITE_OK);
+    const char* to_v2 = R"sql(
+      ALTER TABLE rounds DROP COLUMN response_ms;
+      ALTER TABLE rounds DROP COLUMN answer_source;
+      UPDATE schema_version SET version = 2;)sql";
+    char* error = nullptr;
+    ASSERT_EQ(sqlite3_exec(db, to_v2, nullptr, nullptr, &error), SQLITE_OK) << error;
+    sqlite3_close(db);
+  }
+  SessionStore store = SessionStore::Open(Path());
+  EXPECT_EQ(QueryText(Path(), "SELECT version FROM schema_version"), "3");
+  RoundRecord answered = Round(1);
+  answered.response_ms = 1234.5;
+  answered.answer_source = "web";
+  store.CommitRound(answered, {});
+  const auto rounds = store.LoadRounds("s1");
+  ASSERT_EQ(rounds.size(), 2u);
+  EXPECT_FALSE(rounds[0].response_ms.has_value());
+  EXPECT_EQ(rounds[0].answer_source, "");
+  ASSERT_TRUE(rounds[1].response_ms.has_value());
+  EXPECT_DOUBLE_EQ(*rounds[1].response_ms, 1234.5);
+  EXPECT_EQ(rounds[1].answer_source, "web");
   EXPECT_EQ(store.CheckIntegrity(), "ok");
 }
 

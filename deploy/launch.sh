@@ -23,7 +23,11 @@
 #
 # CRED_RUN_ARGS go to `cred run` (e.g. --rounds 10 --method CRED --seed 3);
 # the domain flags among them (--domain, --map, --start, --goal,
-# --terrain-set, --segments, --domain-config) go to the planner workers too.
+# --terrain-set, --segments, --domain-config) go to the planner workers too,
+# and --user web|terminal, --web-port, --web-listen and --hide-features to
+# the preference collector: with --user web the participant answers at the
+# collector's page (docs/web-collector.md); --user terminal cannot work here,
+# as no service has the launcher's terminal.
 # Without --session-id the launcher picks a unique one (needed to resume).
 # Every process signs its messages with a session key (docs/security.md):
 # --key-file FILE, or a new random one the launcher writes with mode 0600 and
@@ -70,11 +74,20 @@ done
 [ -x "$BIN/tools/cred" ] || die "no build in $BIN (run deploy/setup.sh, or set CRED_BUILD_DIR)"
 RUN_ARGS=("$@")
 DOMAIN_ARGS=()
+COLLECTOR_ARGS=()
 SESSION_ID=""
 for ((k = 0; k < ${#RUN_ARGS[@]}; k++)); do
   case "${RUN_ARGS[k]}" in
     --domain|--map|--start|--goal|--terrain-set|--segments|--domain-config)
       DOMAIN_ARGS+=("${RUN_ARGS[k]}" "${RUN_ARGS[k + 1]:-}"); k=$((k + 1)) ;;
+    --user)
+      case "${RUN_ARGS[k + 1]:-}" in
+        web) COLLECTOR_ARGS+=(--user web) ;;
+        terminal) die "--user terminal needs the collector on a terminal, which the launcher's services have not; use --user web (docs/web-collector.md)" ;;
+      esac
+      k=$((k + 1)) ;;
+    --web-port|--web-listen) COLLECTOR_ARGS+=("${RUN_ARGS[k]}" "${RUN_ARGS[k + 1]:-}"); k=$((k + 1)) ;;
+    --hide-features) COLLECTOR_ARGS+=(--hide-features) ;;
     --session-id) SESSION_ID=${RUN_ARGS[k + 1]:-}; k=$((k + 1)) ;;
     --resume) die "resume a session with: cred run --resume DB (after starting the services), or rerun this launcher with the same --session-id" ;;
   esac
@@ -137,6 +150,7 @@ expand() {
   for word in $1; do
     case "$word" in
       '${DOMAIN_ARGS}') out+=("${DOMAIN_ARGS[@]}") ;;
+      '${COLLECTOR_ARGS}') out+=("${COLLECTOR_ARGS[@]}") ;;
       '${RUN_ARGS}') out+=("${RUN_ARGS[@]}") ;;
       *) word=${word//'${BIN}'/$BIN}; word=${word//'${URL}'/$URL}; word=${word//'${DB}'/$DB}
          word=${word//'${KEY}'/$KEY}

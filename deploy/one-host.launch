@@ -3,10 +3,11 @@
 # A NAME ending in '*' is started WORKERS times, with ${I} = 0..WORKERS-1.
 # Variables: ${BIN} (the build's executables), ${URL} (LCM URL), ${KEY} (the
 # session key file, made by the launcher with mode 0600), ${DB},
-# ${WORKERS}, ${I}, ${DOMAIN_ARGS} and ${RUN_ARGS} (the launcher's extra
-# arguments, given to the workers' domain and to `cred run`).
+# ${WORKERS}, ${I}, ${DOMAIN_ARGS}, ${COLLECTOR_ARGS} and ${RUN_ARGS} (the
+# launcher's extra arguments: their domain flags for the workers, their
+# --user web and web flags for the collector, all of them for `cred run`).
 recorder        ${BIN}/services/cred-recorder --lcm-url ${URL} --key-file ${KEY} --db ${DB}
 belief-sampler  ${BIN}/services/cred-belief-sampler --lcm-url ${URL} --key-file ${KEY}
-collector       ${BIN}/services/cred-preference-collector --lcm-url ${URL} --key-file ${KEY}
+collector       ${BIN}/services/cred-preference-collector --lcm-url ${URL} --key-file ${KEY} ${COLLECTOR_ARGS}
 worker*         ${BIN}/services/cred-planner-worker --lcm-url ${URL} --key-file ${KEY} --worker-id worker-${I} ${DOMAIN_ARGS}
 designer        ${BIN}/tools/cred run --transport udpm --lcm-url ${URL} --key-file ${KEY} --workers ${WORKERS} ${RUN_ARGS}

@@ -6,14 +6,18 @@
 #
 #   deploy/setup.sh              install what is missing and build
 #   deploy/setup.sh run [ARGS]   ... then `cred run ARGS` (a full CRED session)
-#   deploy/setup.sh test         ... then the whole test suite (ctest)
+#   deploy/setup.sh test         ... then the whole test suite (ctest), and a
+#                                short run of every fuzz harness with clang in
+#                                CRED_FUZZ_BUILD_DIR (docs/testing.md, "Fuzzing")
 #
 # Environment: CRED_BUILD_DIR (default: build/ in the repository),
+#              CRED_FUZZ_BUILD_DIR (default: build-fuzz/ in the repository),
 #              CRED_BUILD_TYPE (default: Release), CRED_JOBS (default: nproc).
 set -euo pipefail
 
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build_dir=${CRED_BUILD_DIR:-$repo/build}
+fuzz_dir=${CRED_FUZZ_BUILD_DIR:-$repo/build-fuzz}
 build_type=${CRED_BUILD_TYPE:-Release}
 jobs=${CRED_JOBS:-$(nproc)}
 
@@ -21,7 +25,7 @@ say() { printf 'setup: %s\n' "$*"; }
 die() { printf 'setup: error: %s\n' "$*" >&2; exit 1; }
 
 usage() {
-  sed -n '2,12p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+  sed -n '2,15p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
 }
 
 mode=build
@@ -68,6 +72,23 @@ build() {
   cmake --build "$build_dir" -j "$jobs" || die "build failed"
 }
 
+# The libFuzzer harnesses need clang and a build of their own (every library
+# instrumented); only the harnesses and what they link are built.
+fuzz() {
+  say "configuring the fuzz build in $fuzz_dir"
+  mkdir -p "$fuzz_dir"
+  cmake -S "$repo" -B "$fuzz_dir" -DCRED_BUILD_FUZZERS=ON -DCMAKE_CXX_COMPILER=clang++-14 \
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo >"$fuzz_dir/configure.log" 2>&1 \
+    || { cat "$fuzz_dir/configure.log" >&2; say "error: fuzz configure failed"; return 1; }
+  say "building the fuzz harnesses with $jobs jobs"
+  cmake --build "$fuzz_dir" --target cred_fuzzers -j "$jobs" \
+    || { say "error: fuzz build failed"; return 1; }
+  # 2 s each (libFuzzer adds about 1.5 s of start and stop to each) keeps the
+  # 15 harnesses within a minute.
+  say "replaying the fuzz regressions and fuzzing every harness for 2 s"
+  "$repo/tests/fuzz/run_fuzzers.sh" --build "$fuzz_dir" --seconds 2
+}
+
 install_packages
 mkdir -p "$build_dir"
 build
@@ -77,7 +98,9 @@ case "$mode" in
   run) exec "$build_dir/tools/cred" run "$@" ;;
   test)
     say "running the test suite"
-    cd "$build_dir"
-    exec ctest --output-on-failure -j "$jobs" --timeout 900
+    status=0
+    (cd "$build_dir" && ctest --output-on-failure -j "$jobs" --timeout 900) || status=1
+    fuzz || status=1
+    exit "$status"
     ;;
 esac

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "common/check.h"
+#include "common/json_integer.h"
 #include "domains/lunar_lander/lunar_lander_domain.h"
 #include "domains/navigation/navigation_domain.h"
 #include "domains/tabletop/tabletop_domain.h"
@@ -35,12 +36,14 @@ std::unique_ptr<Domain> MakeNavigation(const nlohmann::json& config) {
     if (config.contains("terrain_set")) {
       options.terrain_set = TerrainSetByName(config.at("terrain_set").get<std::string>());
     }
-    if (config.contains("segments")) options.num_segments = config.at("segments").get<int>();
+    if (config.contains("segments"))
+      options.num_segments = GetInteger<int>(config.at("segments"), "segments");
     if (config.contains("terrain_seed")) {
-      options.base_terrain_seed = config.at("terrain_seed").get<uint64_t>();
+      options.base_terrain_seed = GetInteger<uint64_t>(config.at("terrain_seed"), "terrain_seed");
     }
     if (config.contains("gamma")) options.gamma = config.at("gamma").get<double>();
-    if (config.contains("horizon")) options.horizon = config.at("horizon").get<int>();
+    if (config.contains("horizon"))
+      options.horizon = GetInteger<int>(config.at("horizon"), "horizon");
     if (config.contains("length_unit_m")) {
       options.length_unit_m = config.at("length_unit_m").get<double>();
     }
@@ -60,14 +63,17 @@ std::unique_ptr<Domain> MakeLunarLander(const nlohmann::json& config) {
   }
   LunarLanderDomain::Options options;
   try {
-    if (config.contains("seed")) options.seed = config.at("seed").get<uint64_t>();
+    if (config.contains("seed")) options.seed = GetInteger<uint64_t>(config.at("seed"), "seed");
     if (config.contains("turbulence_power"))
       options.turbulence_power = config.at("turbulence_power").get<double>();
     if (config.contains("default_wind_power"))
       options.default_wind_power = config.at("default_wind_power").get<double>();
-    if (config.contains("cem_iterations")) options.planner.iterations = config.at("cem_iterations").get<int>();
-    if (config.contains("cem_population")) options.planner.population = config.at("cem_population").get<int>();
-    if (config.contains("cem_elites")) options.planner.elites = config.at("cem_elites").get<int>();
+    if (config.contains("cem_iterations"))
+      options.planner.iterations = GetInteger<int>(config.at("cem_iterations"), "cem_iterations");
+    if (config.contains("cem_population"))
+      options.planner.population = GetInteger<int>(config.at("cem_population"), "cem_population");
+    if (config.contains("cem_elites"))
+      options.planner.elites = GetInteger<int>(config.at("cem_elites"), "cem_elites");
   } catch (const nlohmann::json::exception& e) {
     CRED_CHECK_ARG(false, "bad lunar-lander config " << config.dump() << ": " << e.what());
   }
@@ -86,9 +92,10 @@ std::unique_ptr<Domain> MakeTabletop(const nlohmann::json& config) {
     if (config.contains("vae")) options.vae_path = config.at("vae").get<std::string>();
     if (config.contains("features")) options.feature_set = config.at("features").get<std::string>();
     if (config.contains("chomp_waypoints"))
-      options.planner.waypoints = config.at("chomp_waypoints").get<int>();
+      options.planner.waypoints = GetInteger<int>(config.at("chomp_waypoints"), "chomp_waypoints");
     if (config.contains("chomp_iterations"))
-      options.planner.iterations = config.at("chomp_iterations").get<int>();
+      options.planner.iterations =
+          GetInteger<int>(config.at("chomp_iterations"), "chomp_iterations");
   } catch (const nlohmann::json::exception& e) {
     CRED_CHECK_ARG(false, "bad tabletop config " << config.dump() << ": " << e.what());
   }

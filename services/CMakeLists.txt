@@ -12,7 +12,7 @@ cred_add_library(cred_belief_sampler ${CMAKE_CURRENT_SOURCE_DIR}/belief_sampler 
 cred_add_library(cred_designer ${CMAKE_CURRENT_SOURCE_DIR}/designer DEPS cred_wire)
 cred_add_library(cred_planner_worker ${CMAKE_CURRENT_SOURCE_DIR}/planner_worker DEPS cred_wire)
 cred_add_library(cred_preference_collector ${CMAKE_CURRENT_SOURCE_DIR}/preference_collector
-  DEPS cred_wire TEST_DEPS GTest::gmock)
+  DEPS cred_wire PkgConfig::HTTPLIB TEST_DEPS GTest::gmock)
 cred_add_library(cred_recorder ${CMAKE_CURRENT_SOURCE_DIR}/recorder
   DEPS cred_wire TEST_DEPS GTest::gmock)
 

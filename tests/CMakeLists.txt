@@ -2,6 +2,11 @@
 # In-process tests use memq://; multi-process tests run udpm inside a private
 # network namespace (tests/netns_run.sh) and never join a multicast group on
 # the machine's own network.
+# Headless Chromium over WebDriver, for the web collector's test and latency tool.
+add_library(cred_test_browser STATIC browser.cc)
+target_include_directories(cred_test_browser PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(cred_test_browser PUBLIC nlohmann_json::nlohmann_json PRIVATE PkgConfig::HTTPLIB)
+
 file(GLOB cred_integration_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
 foreach(test_source ${cred_integration_tests})
   get_filename_component(test_name ${test_source} NAME_WE)
@@ -21,6 +26,10 @@ foreach(test_source ${cred_integration_tests})
   endif()
   if(test_name STREQUAL "experiment_test")
     add_dependencies(cred_${test_name} cred-experiment cred-report)
+  endif()
+  if(test_name STREQUAL "web_collector_test")
+    target_link_libraries(cred_${test_name} PRIVATE cred_test_browser)
+    add_dependencies(cred_${test_name} cred)
   endif()
   set_tests_properties(cred_${test_name} PROPERTIES TIMEOUT 900)
 endforeach()
@@ -44,6 +53,19 @@ add_test(NAME cred_two_hosts_test
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/two_hosts_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(cred_two_hosts_test PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 
+# A hostile flood against a signed multi-process session (tests/flood_test.sh),
+# at the CI size: 1,000 messages per second on each channel for 10 s.
+add_test(NAME cred_flood_test
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh
+                 ${CMAKE_CURRENT_SOURCE_DIR}/flood_test.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(cred_flood_test PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+
 # cred-forger: the stranger of the fault suite's "forged" trial (tests/forger.cc).
 add_executable(cred-forger forger.cc)
 target_link_libraries(cred-forger PRIVATE cred_wire CLI11::CLI11)
+
+# cred-web-latency: the web collector's answer-to-next-query latency in
+# Chromium (docs/benchmarks.md); a measurement, not a test.
+add_executable(cred-web-latency web_latency.cc)
+target_link_libraries(cred-web-latency PRIVATE cred_test_browser CLI11::CLI11)
+target_compile_definitions(cred-web-latency PRIVATE CRED_BINARY_DIR="${PROJECT_BINARY_DIR}")

@@ -1,8 +1,9 @@
 # tools
 
-# cred-draw: SVG of a navigation map with up to two planned trajectories.
+# cred-draw: SVG of a navigation map with up to two planned trajectories, or of
+# a recorded round of any domain.
 add_executable(cred-draw cred_draw.cc)
-target_link_libraries(cred-draw PRIVATE cred_navigation CLI11::CLI11)
+target_link_libraries(cred-draw PRIVATE cred_navigation cred_domains cred_common CLI11::CLI11)
 
 # cred: the front end (`cred run`).
 add_executable(cred cred.cc)

@@ -72,6 +72,8 @@ struct RunFlags {
   bool no_recorder = false;
   std::string resume;          // a session database to continue a session from
   std::string resume_session;  // which of its sessions (default: the newest unfinished)
+  WebServer::Options web;      // --user web, in one process
+  WebPage::Options page;
 };
 
 // SIGINT and SIGTERM end the session as interrupted (resumable) instead of
@@ -197,8 +199,16 @@ int Run(const RunFlags& flags, TerminationWatch* termination_watch) {
     PreferenceCollector::Options collector_options;
     if (config.user.kind == UserConfig::Kind::kTerminal) {
       collector_options.mode = PreferenceCollector::Options::Mode::kTerminal;
+    } else if (config.user.kind == UserConfig::Kind::kWeb) {
+      collector_options.mode = PreferenceCollector::Options::Mode::kWeb;
+      collector_options.web = flags.web;
+      collector_options.page = flags.page;
     }
     collector = std::make_unique<PreferenceCollector>(transport, collector_options);
+    if (!collector->web_url().empty()) {
+      std::printf("The participant answers at %s (open it in a browser)\n",
+                  collector->web_url().c_str());
+    }
     for (int i = 0; i < workers && !local_planner; ++i) {
       PlannerWorker::Options worker_options;
       worker_options.worker_id = "worker-" + std::to_string(i);
@@ -295,6 +305,13 @@ int Run(const RunFlags& flags, TerminationWatch* termination_watch) {
                 static_cast<long long>(stats.requests_sent), static_cast<long long>(stats.reassigned),
                 static_cast<long long>(stats.duplicates_dropped));
   }
+  if (transport.authenticated()) {
+    const MessageAuthenticator::Stats auth = transport.authentication_stats();
+    std::printf("Signed messages: %lld accepted; dropped %lld unsigned, %lld wrongly signed, %lld "
+                "replayed\n",
+                static_cast<long long>(auth.accepted), static_cast<long long>(auth.unsigned_messages),
+                static_cast<long long>(auth.bad_mac), static_cast<long long>(auth.replayed));
+  }
   if (in_process && (summary.completed || summary.interrupted)) {
     std::printf("Session %s to %s (session id %s)\n",
                 summary.completed ? "written" : "interrupted; what was done is written",
@@ -336,6 +353,7 @@ int main(int argc, char** argv) {
                       "and the other services run as processes (see deploy/launch.sh)")
       ->capture_default_str()
       ->check(CLI::IsMember({"memq", "udpm"}));
+  cred::AddWebCollectorFlags(*run_cmd, &run.web, &run.page);
   cred::AddTransportFlags(*run_cmd, &run.transport,
                           std::string("default memq:// or ") + cred::kDefaultUdpmUrl);
   run_cmd->add_option("--workers", run.workers,
@@ -361,9 +379,11 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 86400.0));
   run_cmd->add_option("--retry-ms", run.retry_ms,
-                      "First re-send of a message that was not answered (doubling up to 1 s)")
+                      "First re-send of a message that was not answered (doubling up to 1 s, "
+                      "or to this when longer; at most 5 s, so services bound to the session "
+                      "hear it re-announced within their 15 s)")
       ->capture_default_str()
-      ->check(CLI::Range(10, 60000));
+      ->check(CLI::Range(10, 5000));
   run_cmd->add_flag("--no-recorder", run.no_recorder,
                     "udpm only: run without a cred-recorder acknowledging the rounds (nothing "
                     "is stored). Without it a session no recorder acknowledges does not start");

@@ -1,6 +1,9 @@
 // cred-draw: writes an SVG of a navigation map with up to two planned
 // trajectories (A and B), e.g.
 //   cred-draw --user-study --wb=-1,0,0,0,0 --theta 0.6,0.6,0.6,0.6,0.6,0.6 -o map.svg
+// or, for any domain, round K of a recorded session as its participant saw
+// it (A's and B's pictures side by side, as on the web collector's page):
+//   cred-draw --db cred-session.db --session ID --round K -o round.svg
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -12,6 +15,9 @@
 #include <vector>
 
 #include "common/check.h"
+#include "common/session_config.h"
+#include "common/session_store.h"
+#include "domains/registry.h"
 #include "tools/vector_text.h"
 #include "domains/navigation/navigation_domain.h"
 #include "domains/navigation/synthetic_city.h"
@@ -40,13 +46,56 @@ NodeSpec ParseNode(const std::string& text, const char* flag) {
 using cred::tools::Format;
 using cred::tools::ToVector;
 
+// The value of attribute `name` of the first <svg> element of `svg`.
+double SvgSize(const std::string& svg, const std::string& name) {
+  const size_t tag = svg.find("<svg");
+  const size_t at = svg.find(" " + name + "=\"", tag);
+  CRED_CHECK_ARG(tag != std::string::npos && at != std::string::npos,
+                 "a domain drawing has no <svg " << name << "=...>");
+  return std::stod(svg.substr(at + name.size() + 3));
+}
+
+// Two drawings side by side under the headings A and B, as the page shows them.
+std::string SideBySide(const std::string& a, const std::string& b, const std::string& title) {
+  const auto body = [](const std::string& svg) { return svg.substr(svg.find("<svg")); };
+  const double wa = SvgSize(a, "width"), wb = SvgSize(b, "width");
+  const double height = std::max(SvgSize(a, "height"), SvgSize(b, "height")) + 40;
+  std::ostringstream out;
+  out << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" width=\""
+      << wa + wb + 20 << "\" height=\"" << height << "\" font-family=\"sans-serif\">\n<title>" << title
+      << "</title>\n<rect width=\"100%\" height=\"100%\" fill=\"#ffffff\"/>\n"
+      << "<text x=\"" << wa / 2 << "\" y=\"28\" text-anchor=\"middle\" font-size=\"24\" "
+      << "font-weight=\"bold\">A</text>\n<text x=\"" << wa + 20 + wb / 2
+      << "\" y=\"28\" text-anchor=\"middle\" font-size=\"24\" font-weight=\"bold\">B</text>\n"
+      << "<g transform=\"translate(0,40)\">" << body(a) << "</g>\n"
+      << "<g transform=\"translate(" << wa + 20 << ",40)\">" << body(b) << "</g>\n</svg>\n";
+  return out.str();
+}
+
+// Round `round` of `session` in `db`, drawn by the session's own domain.
+std::string DrawRecordedRound(const std::string& db, const std::string& session, int round) {
+  const cred::SessionStore store = cred::SessionStore::Open(db);
+  const auto record = store.LoadSession(session);
+  CRED_CHECK_ARG(record.has_value(), db << " holds no session '" << session
+                                        << "' (cred-replay --db " << db << " --list lists them)");
+  const auto r = store.LoadRound(session, round);
+  CRED_CHECK_ARG(r.has_value(), "session '" << session << "' in " << db << " has no round " << round);
+  const cred::SessionConfig config = cred::SessionConfig::FromJson(nlohmann::json::parse(record->config_json));
+  const std::unique_ptr<cred::Domain> domain = cred::MakeDomain(config.domain);
+  const auto env = domain->MakeEnvironment(r->theta);
+  return SideBySide(domain->DrawSvg(*env, {&r->a}), domain->DrawSvg(*env, {nullptr, &r->b}),
+                    "session " + session + ", round " + std::to_string(round));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{
       "Draws a navigation map (streets coloured by terrain, start and goal) with up to two\n"
       "value-iteration trajectories A and B as arrows, and writes it as SVG.\n"
-      "Weight vectors and theta are comma-separated; features are [length, <terrains>]."};
+      "Weight vectors and theta are comma-separated; features are [length, <terrains>].\n"
+      "With --db, --session and --round: round K of a recorded session of any domain, A and B "
+      "side by side as its participant saw them."};
   std::string map = cred::kDefaultMapPath;
   int synthetic = 0;
   uint64_t city_seed = 1;
@@ -57,6 +106,13 @@ int main(int argc, char** argv) {
   std::vector<double> theta, wa, wb;
   bool user_study = false;
 
+  std::string db, session;
+  int round = 0;
+  auto* db_option =
+      app.add_option("--db", db, "draw a recorded round instead (any domain): the session database");
+  app.add_option("--session", session, "with --db: the session id")->needs(db_option);
+  app.add_option("--round", round, "with --db: the round, from 1")->needs(db_option)->check(
+      CLI::PositiveNumber);
   auto* map_option = app.add_option("--map", map, "OSM map (.osm, .osm.bz2, .osm.gz, .osm.pbf)")
                          ->capture_default_str();
   app.add_option("--synthetic", synthetic, "use a synthetic N x N-block grid city instead of a map")
@@ -90,6 +146,21 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", output, "SVG file to write")->required();
   CLI11_PARSE(app, argc, argv);
 
+  if (!db.empty()) {
+    try {
+      CRED_CHECK_ARG(!session.empty() && round > 0, "--db needs --session and --round");
+      const std::string svg = DrawRecordedRound(db, session, round);
+      std::ofstream out(output, std::ios::binary);
+      out << svg;
+      out.close();
+      CRED_CHECK_ARG(out.good(), "cannot write '" << output << "'");
+      std::cout << "round " << round << " of " << session << " -> " << output << "\n";
+      return 0;
+    } catch (const std::exception& e) {
+      std::cerr << "cred-draw: " << e.what() << "\n";
+      return 1;
+    }
+  }
   try {
     CRED_CHECK_ARG(wb.empty() || !wa.empty() || user_study, "--wb needs trajectory A: give --wa or --user-study");
     cred::NavigationDomain::Options options;

@@ -175,16 +175,15 @@ std::string LunarLanderDomain::DrawSvg(const Environment& env,
   const char* labels[2] = {"A", "B"};
   for (size_t k = 0; k < trajectories.size(); ++k) {
     const Trajectory* t = trajectories[k];
-    CRED_CHECK_ARG(t != nullptr, "trajectory " << labels[k] << " is null");
-    if (t->path.empty()) continue;
-    svg << "<polyline fill=\"none\" stroke=\"" << colours[k] << "\" stroke-width=\"2.5\"" << dashes[k]
-        << " points=\"";
+    if (t == nullptr || t->path.empty()) continue;  // a slot left out
+    svg << "<g id=\"trajectory-" << labels[k] << "\">\n<polyline fill=\"none\" stroke=\""
+        << colours[k] << "\" stroke-width=\"2.5\"" << dashes[k] << " points=\"";
     for (const Eigen::Vector2d& p : t->path) svg << X(p.x()) << "," << Y(p.y()) << " ";
     svg << "\"/>\n<circle cx=\"" << X(t->path.back().x()) << "\" cy=\"" << Y(t->path.back().y())
         << "\" r=\"5\" fill=\"" << colours[k] << "\"/>\n";
     svg << "<text x=\"" << 20 + 150 * k << "\" y=\"425\" fill=\"" << colours[k]
         << "\" font-family=\"sans-serif\" font-size=\"14\">" << labels[k]
-        << (t->reached_goal ? " lands" : " fails") << "</text>\n";
+        << (t->reached_goal ? " lands" : " fails") << "</text>\n</g>\n";
   }
   svg << "</svg>\n";
   return svg.str();

@@ -70,12 +70,14 @@ std::string RenderMapSvg(const MapPicture& picture) {
     for (const Eigen::Vector2d& p : s.points) extend(p);
   extend(picture.start);
   extend(picture.goal);
+  int drawn = 0;  // null entries are slots left out
   for (const Trajectory* t : picture.trajectories) {
-    CRED_CHECK_ARG(t != nullptr, "a trajectory to draw is null");
+    if (t == nullptr) continue;
+    ++drawn;
     for (const Eigen::Vector2d& p : t->path) extend(p);
   }
   const Frame frame(lo, hi, picture.width_px, 40.0);
-  const int legend_rows = static_cast<int>(picture.legend.size() + picture.trajectories.size()) + 2;
+  const int legend_rows = static_cast<int>(picture.legend.size()) + drawn + 2;
   const double legend_top = frame.height() + 10.0;
   const double height = legend_top + 20.0 * legend_rows + 30.0;
 
@@ -95,6 +97,7 @@ std::string RenderMapSvg(const MapPicture& picture) {
 
   for (size_t i = 0; i < picture.trajectories.size(); ++i) {
     const svg::TrajectoryStyle& style = svg::kTrajectoryStyles[i];
+    if (picture.trajectories[i] == nullptr) continue;
     const Trajectory& t = *picture.trajectories[i];
     svg << "<g id=\"" << style.id << "\">\n";
     if (!t.path.empty()) {
@@ -133,6 +136,7 @@ std::string RenderMapSvg(const MapPicture& picture) {
   }
   for (size_t i = 0; i < picture.trajectories.size(); ++i) {
     const svg::TrajectoryStyle& style = svg::kTrajectoryStyles[i];
+    if (picture.trajectories[i] == nullptr) continue;
     svg << "<line x1=\"20\" y1=\"" << Num(y) << "\" x2=\"50\" y2=\"" << Num(y) << "\" stroke=\""
         << style.colour << "\" stroke-width=\"" << style.width << "\"";
     if (*style.dash) svg << " stroke-dasharray=\"" << style.dash << "\"";

@@ -390,6 +390,12 @@ std::string NavigationDomain::DrawSvg(const Environment& env,
   return RenderMapSvg(picture);
 }
 
+std::vector<std::string> NavigationDomain::feature_units() const {
+  std::ostringstream unit;
+  unit << "\u00d7 " << options_.length_unit_m << " m";
+  return std::vector<std::string>(feature_names_.size(), unit.str());
+}
+
 Eigen::VectorXd NavigationDomain::user_study_weights() const {
   for (const TerrainType& t : options_.terrain_set.types)
     if (t.reported && std::isnan(StudyWeight(t.name))) return {};

@@ -105,6 +105,8 @@ class NavigationDomain : public Domain {
   std::string name() const override { return "navigation"; }
   const ParameterSpace& parameter_space() const override { return parameter_space_; }
   const std::vector<std::string>& feature_names() const override { return feature_names_; }
+  // Every feature is a distance in length_unit_m units ("× 50 m").
+  std::vector<std::string> feature_units() const override;
   Eigen::VectorXd default_theta() const override { return default_theta_; }
   std::shared_ptr<const Environment> MakeEnvironment(const Eigen::VectorXd& theta) const override;
   Trajectory Plan(const Environment& env, const Eigen::VectorXd& w) const override;

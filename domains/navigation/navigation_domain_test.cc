@@ -20,6 +20,7 @@ namespace {
 
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 NavigationDomain::Options Defaults() { return {}; }
 
@@ -523,7 +524,12 @@ TEST(NavigationDomain, DrawsBothTrajectoriesWithTheCredit) {
   ASSERT_TRUE(one.well_formed);
   EXPECT_EQ(one.polylines_in.count("trajectory-B"), 0u);
   EXPECT_THROW(d.DrawSvg(*env, {&a, &b, &a}), InvalidArgument);
-  EXPECT_THROW(d.DrawSvg(*env, {&a, nullptr}), InvalidArgument);
+  // A null slot is left out: B alone is drawn as B (the web page's B panel).
+  const SvgSummary only_b = ParseSvg(d.DrawSvg(*env, {nullptr, &b}));
+  ASSERT_TRUE(only_b.well_formed);
+  EXPECT_EQ(only_b.polylines_in.count("trajectory-A"), 0u);
+  EXPECT_GT(only_b.polylines_in.count("trajectory-B"), 0u);
+  EXPECT_THAT(only_b.text, Not(HasSubstr("trajectory A")));
 
   // A synthetic city is not OSM data: no credit.
   const NavigationDomain city(SmallCity(), Defaults());

@@ -11,6 +11,9 @@ namespace cred {
 namespace {
 constexpr double kMinusInfinity = -std::numeric_limits<double>::infinity();
 constexpr size_t kMaxPolicyBytes = size_t{1} << 30;
+// Two per-step tables of int64 are sized by H before the policy table's own
+// limit applies; a million steps (16 MB) is far beyond any street walk.
+constexpr int kMaxHorizon = 1000000;
 }  // namespace
 
 ValueIterationPlanner::ValueIterationPlanner(const StreetGraph& graph, int start, int goal,
@@ -22,7 +25,8 @@ ValueIterationPlanner::ValueIterationPlanner(const StreetGraph& graph, int start
   CRED_CHECK_ARG(start != goal, "start and goal are the same node " << graph.nodes[start].id);
   CRED_CHECK_ARG(std::isfinite(gamma_) && gamma_ > 0.0 && gamma_ <= 1.0,
                  "gamma = " << gamma_ << " is outside (0, 1]");
-  CRED_CHECK_ARG(horizon_ >= 1, "horizon = " << horizon_ << " must be at least 1");
+  CRED_CHECK_ARG(horizon_ >= 1 && horizon_ <= kMaxHorizon,
+                 "horizon = " << horizon_ << " is outside [1, " << kMaxHorizon << "]");
   CRED_CHECK_ARG(static_cast<int>(graph.out_offsets.size()) == n + 1,
                  "the graph's out_offsets do not match its " << n << " nodes");
   out_offsets_ = graph.out_offsets;

@@ -223,6 +223,12 @@ FeatureRanges TabletopDomain::feature_ranges() const {
   return ranges_;
 }
 
+std::vector<std::string> TabletopDomain::feature_units() const {
+  std::vector<std::string> units(feature_names_.size(), "waypoints above");
+  units.back() = "cells of 0.24 m";  // length is last
+  return units;
+}
+
 std::string TabletopDomain::DrawSvg(const Environment& env, const std::vector<const Trajectory*>& trajectories) const {
   CRED_CHECK_ARG(trajectories.size() <= 2, "at most two trajectories (A and B), got " << trajectories.size());
   const TabletopScene& scene = SceneOf(env);
@@ -242,8 +248,8 @@ std::string TabletopDomain::DrawSvg(const Environment& env, const std::vector<co
     drawing.objects.push_back(d);
   }
   for (size_t k = 0; k < trajectories.size(); ++k) {
-    CRED_CHECK_ARG(trajectories[k] != nullptr, "trajectory " << (k == 0 ? "A" : "B") << " is null");
-    drawing.paths.push_back(trajectories[k]->path);
+    // A null trajectory leaves its slot out (an empty path).
+    drawing.paths.push_back(trajectories[k] ? trajectories[k]->path : std::vector<Eigen::Vector2d>());
   }
   drawing.caption = LayoutToString(scene.layout());
   return DrawTabletopSvg(drawing);

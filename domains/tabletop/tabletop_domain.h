@@ -98,6 +98,8 @@ class TabletopDomain : public Domain {
   std::string name() const override { return "tabletop"; }
   const ParameterSpace& parameter_space() const override { return parameter_space_; }
   const std::vector<std::string>& feature_names() const override { return feature_names_; }
+  // Hover counts are waypoints over the object(s); length is in grid cells.
+  std::vector<std::string> feature_units() const override;
   Eigen::VectorXd default_theta() const override { return default_theta_; }
   std::shared_ptr<const Environment> MakeEnvironment(const Eigen::VectorXd& theta) const override;
   Trajectory Plan(const Environment& env, const Eigen::VectorXd& w) const override;

@@ -95,6 +95,7 @@ using svg::Points;
 std::vector<Eigen::Vector2d> DistinctEnds(const TabletopDrawing& d, bool start) {
   std::vector<Eigen::Vector2d> ends;
   for (const auto& path : d.paths) {
+    if (path.empty()) continue;  // a slot left out
     const Eigen::Vector2d p = start ? path.front() : path.back();
     if (std::none_of(ends.begin(), ends.end(), [&](const Eigen::Vector2d& q) { return (p - q).norm() < 1e-3; }))
       ends.push_back(p);
@@ -126,8 +127,9 @@ void CheckDrawing(const TabletopDrawing& d) {
   }
   for (size_t i = 0; i < d.paths.size(); ++i) {
     const char* label = svg::kTrajectoryStyles[i].label;
-    CRED_CHECK_ARG(d.paths[i].size() >= 2, "path " << label << " has " << d.paths[i].size()
-                                                   << " points; at least two are needed");
+    CRED_CHECK_ARG(d.paths[i].empty() || d.paths[i].size() >= 2,
+                   "path " << label << " has " << d.paths[i].size()
+                           << " points; at least two are needed (none leaves it out)");
     for (const Eigen::Vector2d& p : d.paths[i])
       CRED_CHECK_ARG(Finite(p), "path " << label << " has a non-finite point");
   }
@@ -175,7 +177,9 @@ std::string DrawTabletopSvg(const TabletopDrawing& d) {
   };
   for (const TabletopDrawing::Object& o : d.objects) colour_of(o.group);
 
-  const int legend_rows = static_cast<int>(groups.size() + d.paths.size()) + 3;
+  const int drawn = static_cast<int>(
+      std::count_if(d.paths.begin(), d.paths.end(), [](const auto& path) { return !path.empty(); }));
+  const int legend_rows = static_cast<int>(groups.size()) + drawn + 3;
   const double legend_top = frame.height() + 10.0;
   const double caption_y = legend_top + 20.0 * legend_rows + 10.0;
   const double height = caption_y + (d.caption.empty() ? 0.0 : 24.0);
@@ -237,6 +241,7 @@ std::string DrawTabletopSvg(const TabletopDrawing& d) {
 
   for (size_t i = 0; i < d.paths.size(); ++i) {
     const svg::TrajectoryStyle& style = svg::kTrajectoryStyles[i];
+    if (d.paths[i].empty()) continue;
     std::vector<Eigen::Vector2d> px;
     for (const Eigen::Vector2d& p : d.paths[i]) px.push_back(frame(p));
     svg << "<g id=\"" << style.id << "\">\n"
@@ -285,6 +290,7 @@ std::string DrawTabletopSvg(const TabletopDrawing& d) {
   }
   for (size_t i = 0; i < d.paths.size(); ++i) {
     const svg::TrajectoryStyle& style = svg::kTrajectoryStyles[i];
+    if (d.paths[i].empty()) continue;
     svg << "<line x1=\"20\" y1=\"" << Num(y) << "\" x2=\"50\" y2=\"" << Num(y) << "\" stroke=\"" << style.colour
         << "\" stroke-width=\"" << style.width << "\"";
     if (*style.dash) svg << " stroke-dasharray=\"" << style.dash << "\"";

@@ -72,6 +72,7 @@ void BeliefSamplerService::OnSessionStart(const session_start_t& start) {
     return Reject(channels::kSessionStart, start.header, "not the session this sampler serves");
   }
   if (start.header.session_id == session_id_) {
+    binding_.Announced();
     // A re-announcement. When the designer waits for a belief: the one after
     // its answers if we hold them, else ours, so it sends what we lack.
     if (start.want_belief) {
@@ -80,7 +81,7 @@ void BeliefSamplerService::OnSessionStart(const session_start_t& start) {
     }
     return;
   }
-  if (!session_id_.empty() && !session_ended_) {
+  if (!binding_.Free()) {
     ++rejected_;  // bound to the session it serves until that one ends
     spdlog::debug("{}: ignoring SESSION_START of '{}' while serving '{}'", options_.sender,
                   start.header.session_id, session_id_);
@@ -96,7 +97,7 @@ void BeliefSamplerService::OnSessionStart(const session_start_t& start) {
     return Reject(channels::kSessionStart, start.header, e.what());
   }
   session_id_ = start.header.session_id;
-  session_ended_ = false;
+  binding_.Bind(session_id_);
   dim_ = start.num_features;
   validator_.set_session_id(session_id_);
   validator_.set_feature_dim(dim_);
@@ -144,6 +145,7 @@ void BeliefSamplerService::OnPreference(const preference_t& preference) {
   if (bad.empty()) bad = CheckSender(preference.header, channels::kPreference);
   if (bad.empty()) bad = validator_.Check(preference);
   if (!bad.empty()) return Reject(channels::kPreference, preference.header, bad);
+  if (preference.answer == preference_t::WITHDRAWN) return;  // no answer: the designer ends the session
   auto q = queries_.find(next_round);
   if (q == queries_.end()) {
     // The designer re-sends the query, or the history, until we catch up.
@@ -168,7 +170,7 @@ void BeliefSamplerService::OnSessionEnd(const session_end_t& end) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (end.header.session_id == session_id_ && CheckSender(end.header, channels::kSessionEnd).empty() &&
       validator_.Check(end).empty()) {
-    session_ended_ = true;
+    binding_.End();
   }
 }
 

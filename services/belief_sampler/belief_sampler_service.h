@@ -22,6 +22,7 @@
 #include "common/belief.h"
 #include "common/likelihood.h"
 #include "services/wire/heartbeat.h"
+#include "services/wire/session_binding.h"
 #include "services/wire/message_validator.h"
 #include "services/wire/messages.h"
 #include "services/wire/subscriptions.h"
@@ -35,8 +36,8 @@ class BeliefSamplerService {
   struct Options {
     std::string sender = kBeliefSamplerSender;
     // Only this session is served; empty: the first SESSION_START heard,
-    // until that session's SESSION_END (another session's announcements are
-    // ignored meanwhile, and counted).
+    // until that session ends or falls silent (session_binding.h; another
+    // session's announcements are ignored meanwhile, and counted).
     std::string session_filter;
     int heartbeat_period_ms = 500;
   };
@@ -68,7 +69,7 @@ class BeliefSamplerService {
   std::unique_ptr<WorkQueue> queue_;
   mutable std::mutex mutex_;
   std::string session_id_;
-  bool session_ended_ = false;  // its SESSION_END was heard: another session may start
+  SessionBinding binding_;  // which session is served, until it ends or falls silent
   int dim_ = 0;
   BeliefSampler::Options sampler_options_;
   uint64_t seed_ = 0;

@@ -12,7 +12,7 @@ int main(int argc, char** argv) {
   cred::BeliefSamplerService::Options options;
   cred::AddTransportFlags(app, &transport_flags, std::string("default ") + cred::kDefaultUdpmUrl);
   app.add_option("--session", options.session_filter,
-                 "Serve only this session id (default: the first session announced, until it ends)");
+                 "Serve only this session id (default: the first session announced, until it ends or its designer is silent for 15 s)");
   CLI11_PARSE(app, argc, argv);
   return cred::RunService("cred-belief-sampler", [&](cred::Transport& transport) {
     cred::BeliefSamplerService service(transport, options);

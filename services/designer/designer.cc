@@ -103,6 +103,8 @@ std::vector<Designer::RoundReport> Designer::ReportsFromStore(
     report.belief_mean = r.belief_mean;
     report.accuracy = r.accuracy;
     report.wall_ms = r.wall_ms;
+    report.response_ms = r.response_ms.value_or(0.0);
+    report.answer_source = r.answer_source;
     out.push_back(std::move(report));
   }
   return out;
@@ -147,6 +149,8 @@ session_start_t Designer::AnnouncementLocked() {
   m.num_rounds = c.rounds;
   m.num_features = MessageCount(domain_.feature_dim(), "features");
   m.feature_names = domain_.feature_names();
+  m.feature_units = domain_.feature_units();
+  m.feature_units.resize(m.feature_names.size());  // "" where the domain gives none
   m.theta_dim = MessageCount(domain_.parameter_space().dim(), "theta");
   m.has_true_w = c.user.w.size() > 0;
   m.true_w = m.has_true_w ? ToStdVector(c.user.w) : std::vector<double>(m.num_features, 0.0);
@@ -283,11 +287,19 @@ void Designer::OnPreference(const preference_t& preference) {
   if (bad.empty() && phase_ != Phase::kAnswer)
     bad = "the query of this round has not been published";
   if (bad.empty() && preference.answer != preference_t::PREFER_A &&
-      preference.answer != preference_t::PREFER_B) {
+      preference.answer != preference_t::PREFER_B && preference.answer != preference_t::WITHDRAWN) {
     bad = "answer must be +1 (A) or -1 (B), got " + std::to_string(preference.answer);
   }
   if (!bad.empty()) return Reject(channels::kPreference, preference.header, bad);
+  if (preference.answer == preference_t::WITHDRAWN) {
+    // A person left: no answer will come, and waiting for the deadline helps no one.
+    return EndLocked(session_end_t::WHY_ABORTED,
+                     "the participant left at round " + std::to_string(round_) + " (" +
+                         preference.source + " collector: " +
+                         (preference.reason.empty() ? "no reason given" : preference.reason) + ")");
+  }
   answer_ = preference.answer;
+  answer_message_ = preference;
   // Progress: the wait is now for the belief after this answer.
   phase_since_ = Clock::now();
   resends_ = 0;
@@ -384,6 +396,8 @@ void Designer::HandleBelief(const belief_t& message) {
   report.belief_mean = belief.mean;
   if (accuracy_) report.accuracy = accuracy_->Evaluate(options_.config.user.w, belief.mean);
   report.wall_ms = std::chrono::duration<double, std::milli>(Clock::now() - round_start_).count();
+  report.response_ms = answer_message_.response_ms;
+  report.answer_source = answer_message_.source;
   round_t r{};
   r.header = stamper_.Make(session, round_);
   r.method = MethodName(query_.method);
@@ -400,6 +414,8 @@ void Designer::HandleBelief(const belief_t& message) {
   r.wall_ms = report.wall_ms;
   r.generation_ms = query_.generation_ms;
   r.environments_evaluated = query_.environments_evaluated;
+  r.response_ms = report.response_ms;
+  r.answer_source = report.answer_source;
   transport_.Publish(channels::kRound, r);
   if (options_.require_recorder) {
     const auto now = Clock::now();

@@ -50,6 +50,8 @@ class Designer {
     Eigen::VectorXd belief_mean;  // after the answer
     std::optional<double> accuracy;
     double wall_ms = 0.0;
+    double response_ms = 0.0;   // the answerer's, as its PREFERENCE says
+    std::string answer_source;  // "simulated", "terminal", "web"
   };
 
   struct Options {
@@ -175,6 +177,7 @@ class Designer {
   Query query_;
   query_t query_message_;
   std::optional<int> answer_;
+  preference_t answer_message_{};  // the PREFERENCE that gave answer_
   std::optional<belief_t> pending_belief_;  // arrived before its round's answer or acknowledgement
   std::optional<Belief> next_belief_;       // kRecorder: opens the next round
   Clock::time_point round_start_;

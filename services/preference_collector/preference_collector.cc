@@ -8,10 +8,25 @@
 #include <limits>
 
 #include "common/session_config.h"
+#include "domains/registry.h"
 #include "services/wire/channels.h"
 #include "services/wire/round_messages.h"
 
 namespace cred {
+
+void AddWebCollectorFlags(CLI::App& app, WebServer::Options* web, WebPage::Options* page) {
+  app.add_option("--web-port", web->port,
+                 "--user web: the port of the participant's page (0: any free port)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 65535));
+  app.add_option("--web-listen", web->listen,
+                 "--user web: the address the page listens on; the default serves this host "
+                 "only, 0.0.0.0 opens it to every network this host is on")
+      ->capture_default_str();
+  app.add_flag_function(
+      "--hide-features", [page](int64_t) { page->show_features = false; },
+      "--user web: do not offer the feature values on the page");
+}
 
 PreferenceCollector::PreferenceCollector(Transport& transport, Options options)
     : transport_(transport),
@@ -20,6 +35,10 @@ PreferenceCollector::PreferenceCollector(Transport& transport, Options options)
       subscriptions_(transport) {
   if (!options_.in) options_.in = &std::cin;
   if (!options_.out) options_.out = &std::cout;
+  if (options_.mode == Options::Mode::kWeb) {
+    page_ = std::make_unique<WebPage>(options_.page);
+    server_ = std::make_unique<WebServer>(*page_, options_.web);
+  }
   queue_ = std::make_unique<WorkQueue>(options_.sender);
   subscriptions_.Add<session_start_t>(channels::kSessionStart,
                                       [this](const session_start_t& m) { OnSessionStart(m); });
@@ -38,8 +57,18 @@ PreferenceCollector::PreferenceCollector(Transport& transport, Options options)
 PreferenceCollector::~PreferenceCollector() {
   heartbeat_.reset();
   subscriptions_.Clear();
+  stopping_ = true;
+  if (page_) {
+    // A participant's page polls every 200 ms: let it show the end before
+    // the server goes away.
+    page_->WaitUntilEndSeen(std::chrono::seconds(3));
+    page_->Close();  // a round waiting for its answer returns
+  }
   queue_.reset();
+  server_.reset();
 }
+
+std::string PreferenceCollector::web_url() const { return server_ ? server_->url() : ""; }
 
 int64_t PreferenceCollector::answered() const {
   std::lock_guard<std::mutex> lock(mutex_);
@@ -53,11 +82,14 @@ int64_t PreferenceCollector::rejected() const {
 
 void PreferenceCollector::OnSessionStart(const session_start_t& start) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (start.header.session_id == session_id_) return;  // re-announcement
+  if (start.header.session_id == session_id_) {  // a re-announcement
+    if (CheckSender(start.header, channels::kSessionStart).empty()) binding_.Announced();
+    return;
+  }
   if (!options_.session_filter.empty() && start.header.session_id != options_.session_filter) {
     return;
   }
-  if (!session_id_.empty() && !session_ended_) {
+  if (!binding_.Free()) {
     ++rejected_;  // bound to the session it answers until that one ends
     spdlog::debug("{}: ignoring SESSION_START of '{}' while answering '{}'", options_.sender,
                   start.header.session_id, session_id_);
@@ -90,8 +122,12 @@ void PreferenceCollector::OnSessionStart(const session_start_t& start) {
     }
   }
   session_id_ = start.header.session_id;
-  session_ended_ = false;
+  binding_.Bind(session_id_);
   feature_names_ = start.feature_names;
+  feature_units_ = start.feature_units;
+  num_rounds_ = start.num_rounds;
+  config_json_ = start.config_json;
+  if (page_) page_->NewSession();
   validator_.set_session_id(session_id_);
   validator_.set_feature_dim(start.num_features);
   validator_.set_theta_dim(start.theta_dim);
@@ -103,7 +139,13 @@ void PreferenceCollector::OnSessionEnd(const session_end_t& end) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (end.header.session_id == session_id_ && CheckSender(end.header, channels::kSessionEnd).empty() &&
       validator_.Check(end).empty()) {
-    session_ended_ = true;
+    binding_.End();
+    if (page_) {
+      page_->ShowEnd(end.why == session_end_t::WHY_COMPLETED
+                         ? "The session is complete. Thank you!"
+                         : "The session has ended" + (end.detail.empty() ? std::string(".")
+                                                                         : ": " + end.detail));
+    }
   }
 }
 
@@ -156,11 +198,20 @@ void PreferenceCollector::OnQuery(const query_t& query) {
 
 std::optional<Answer> PreferenceCollector::AskPerson(const query_t& query) {
   std::ostream& out = *options_.out;
-  out << "\nRound " << query.header.round << " (" << query.method << "): which do you prefer?\n";
-  out << std::left << std::setw(14) << "feature" << std::right << std::setw(12) << "A"
+  int num_rounds = 0;
+  std::vector<std::string> units;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    num_rounds = num_rounds_;
+    units = feature_units_;
+  }
+  // The method is not shown: the participant is blinded to it.
+  out << "\nRound " << query.header.round << " of " << num_rounds << ": which do you prefer?\n";
+  out << std::left << std::setw(22) << "feature" << std::right << std::setw(12) << "A"
       << std::setw(12) << "B" << "\n";
   for (size_t i = 0; i < feature_names_.size(); ++i) {
-    out << std::left << std::setw(14) << feature_names_[i] << std::right << std::fixed
+    const std::string unit = i < units.size() && !units[i].empty() ? " (" + units[i] + ")" : "";
+    out << std::left << std::setw(22) << feature_names_[i] + unit << std::right << std::fixed
         << std::setprecision(3) << std::setw(12) << query.a.features[i] << std::setw(12)
         << query.b.features[i] << "\n";
   }
@@ -180,18 +231,29 @@ void PreferenceCollector::Answer(const query_t& query) {
   const auto start = std::chrono::steady_clock::now();
   std::optional<cred::Answer> answer;
   std::string source;
+  std::optional<double> browser_ms;  // the page measures its own response time
   if (options_.mode == Options::Mode::kSimulated) {
     std::lock_guard<std::mutex> lock(mutex_);  // OnSessionStart may replace the user
     if (!user_ || query.header.session_id != session_id_) return;
     answer = user_->Choose(query.header.round, ToEigen(query.a.features),
                            ToEigen(query.b.features));
     source = "simulated";
+  } else if (options_.mode == Options::Mode::kWeb) {
+    const std::optional<WebAnswer> on_page = AskOnPage(query);
+    if (!on_page) {
+      if (stopping_) Withdraw(query, "web", "the web collector was closed");
+      return;  // else the session ended: nothing to answer
+    }
+    answer = on_page->choice > 0 ? cred::Answer::kA : cred::Answer::kB;
+    source = "web";
+    browser_ms = on_page->response_ms;
   } else {
     answer = AskPerson(query);
     source = "terminal";
     if (!answer) {
-      spdlog::warn("{}: end of input; round {} stays unanswered", options_.sender,
+      spdlog::warn("{}: end of input; round {} will not be answered", options_.sender,
                    query.header.round);
+      Withdraw(query, "terminal", "end of input at the terminal");
       return;
     }
   }
@@ -199,8 +261,10 @@ void PreferenceCollector::Answer(const query_t& query) {
   p.header = stamper_.Make(query.header.session_id, query.header.round);
   p.answer = static_cast<int8_t>(AnswerSign(*answer));
   p.source = source;
-  p.response_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  p.response_ms = browser_ms ? *browser_ms
+                             : std::chrono::duration<double, std::milli>(
+                                   std::chrono::steady_clock::now() - start)
+                                   .count();
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (query.header.session_id != session_id_) return;
@@ -208,6 +272,64 @@ void PreferenceCollector::Answer(const query_t& query) {
     ++answered_;
   }
   transport_.Publish(channels::kPreference, p);
+}
+
+void PreferenceCollector::Withdraw(const query_t& query, const std::string& source,
+                                   const std::string& reason) {
+  preference_t p{};
+  p.header = stamper_.Make(query.header.session_id, query.header.round);
+  p.answer = preference_t::WITHDRAWN;
+  p.source = source;
+  p.reason = reason;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (query.header.session_id != session_id_) return;
+    if (query.header.round == last_round_answered_) last_answer_ = p;  // re-sent on re-sends
+  }
+  transport_.Publish(channels::kPreference, p);
+}
+
+std::optional<WebAnswer> PreferenceCollector::AskOnPage(const query_t& query) {
+  std::string config;
+  WebQuery q;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (query.header.session_id != session_id_) return std::nullopt;
+    config = config_json_;
+    q.num_rounds = num_rounds_;
+  }
+  q.round = query.header.round;
+  try {
+    if (!domain_ || config != drawn_config_) {
+      domain_ = MakeDomain(SessionConfig::FromJson(nlohmann::json::parse(config)).domain);
+      drawn_config_ = config;
+    }
+    const auto env = domain_->MakeEnvironment(ToEigen(query.theta));
+    const Trajectory a = FromMessage(query.a), b = FromMessage(query.b);
+    q.svg_a = domain_->DrawSvg(*env, {&a});
+    q.svg_b = domain_->DrawSvg(*env, {nullptr, &b});
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (size_t i = 0; i < feature_names_.size(); ++i) {
+      q.features.push_back({feature_names_[i], feature_units_[i], query.a.features[i],
+                            query.b.features[i]});
+    }
+  } catch (const std::exception& e) {
+    // The person still answers; the page says why there is no picture.
+    spdlog::warn("{}: cannot draw round {}: {}", options_.sender, q.round, e.what());
+    const std::string svg = "<svg xmlns='http://www.w3.org/2000/svg' width='400' height='60'>"
+                            "<text x='10' y='30'>No picture: the domain could not be drawn."
+                            "</text></svg>";
+    q.svg_a = q.svg_b = svg;
+  }
+  page_->Show(std::move(q));
+  while (!stopping_) {
+    if (auto answer = page_->WaitForAnswer(query.header.round, std::chrono::milliseconds(200))) {
+      return answer;
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (query.header.session_id != session_id_ || binding_.ended()) return std::nullopt;
+  }
+  return std::nullopt;
 }
 
 }  // namespace cred

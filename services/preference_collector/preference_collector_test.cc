@@ -23,6 +23,7 @@ session_start_t Start(HeaderStamper& stamper) {
   s.num_rounds = 1;
   s.num_features = 2;
   s.feature_names = {"length", "grass"};
+  s.feature_units = {"km", ""};
   s.theta_dim = 1;
   s.has_true_w = false;
   s.true_w = {0.0, 0.0};
@@ -81,11 +82,54 @@ TEST(PreferenceCollectorTest, TerminalShowsFeaturesAndPublishesTheTypedAnswer) {
   EXPECT_NE(shown.find("grass"), std::string::npos) << shown;
   EXPECT_NE(shown.find("0.250"), std::string::npos) << shown;
   EXPECT_NE(shown.find("1.500"), std::string::npos) << shown;
+  // The participant is told where they are and the units, never the method.
+  EXPECT_NE(shown.find("Round 1 of 1"), std::string::npos) << shown;
+  EXPECT_NE(shown.find("length (km)"), std::string::npos) << shown;
+  EXPECT_EQ(shown.find("CRED"), std::string::npos) << shown;
   // "maybe" was refused and the question asked again.
   const std::string prompt = "Answer A or B";
   const size_t first = shown.find(prompt);
   ASSERT_NE(first, std::string::npos) << shown;
   EXPECT_NE(shown.find(prompt, first + 1), std::string::npos) << shown;
+}
+
+// End of input is a person leaving: the designer is told at once
+// (WITHDRAWN, with the reason) instead of waiting for its deadline.
+TEST(PreferenceCollectorTest, EndOfInputWithdrawsTheAnswer) {
+  LcmTransport transport("memq://");
+  std::istringstream in("");
+  std::ostringstream out;
+  PreferenceCollector::Options options;
+  options.mode = PreferenceCollector::Options::Mode::kTerminal;
+  options.in = &in;
+  options.out = &out;
+  PreferenceCollector collector(transport, options);
+  std::vector<preference_t> heard;
+  std::mutex mutex;
+  transport.Subscribe<preference_t>(channels::kPreference,
+                                    [&](const preference_t& p, const RawView&) {
+                                      std::lock_guard<std::mutex> lock(mutex);
+                                      heard.push_back(p);
+                                    });
+  transport.Start();
+  HeaderStamper designer("designer");
+  transport.Publish(channels::kSessionStart, Start(designer));
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  transport.Publish(channels::kQuery, Query(designer));
+  for (int i = 0; i < 200; ++i) {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (!heard.empty()) break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  transport.Stop();
+  std::lock_guard<std::mutex> lock(mutex);
+  ASSERT_EQ(heard.size(), 1u);
+  EXPECT_EQ(heard[0].answer, preference_t::WITHDRAWN);
+  EXPECT_EQ(heard[0].reason, "end of input at the terminal");
+  EXPECT_EQ(heard[0].header.round, 1);
+  EXPECT_EQ(collector.answered(), 0);
 }
 
 }  // namespace

@@ -54,6 +54,8 @@ RoundRecord ToRoundRecord(const round_t& m, const query_t* query,
   r.wall_ms = m.wall_ms;
   r.generation_ms = m.generation_ms;
   r.environments_evaluated = m.environments_evaluated;
+  r.response_ms = m.response_ms;
+  r.answer_source = m.answer_source;
   r.utime = m.header.utime;
 
   const auto same_features = [&](const Trajectory& a, const Trajectory& b) {

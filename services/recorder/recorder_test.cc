@@ -46,6 +46,7 @@ class Pipeline {
     m.num_rounds = 3;
     m.num_features = 3;
     m.feature_names = {"length", "grass", "asphalt"};
+    m.feature_units = std::vector<std::string>(m.feature_names.size());
     m.theta_dim = 2;
     m.has_true_w = true;
     m.true_w = {-0.6, -0.3, -0.742};

@@ -126,8 +126,9 @@ void AddSessionFlags(CLI::App& app, SessionFlags* f) {
   app.add_option("--user", f->user,
                  "Who answers: default (user-study where the domain has one, else kmeans:0), "
                  "user-study (simulated, the paper's user-study ground truth), "
-                 "kmeans:<0..9> (simulated, one of the 10 K-means ground truths) or terminal "
-                 "(you, at this terminal)")
+                 "kmeans:<0..9> (simulated, one of the 10 K-means ground truths), terminal "
+                 "(you, at this terminal) or web (a person at the web collector's page: see "
+                 "--web-port)")
       ->capture_default_str();
   app.add_option("--user-beta", f->user_beta,
                  "Simulated user's rationality β: 0 answers noiselessly, β > 0 Boltzmann")
@@ -165,9 +166,9 @@ SessionConfig SessionConfigFromFlags(const SessionFlags& f, const nlohmann::json
   if (f.samples > 0) c.belief.num_samples = f.samples;
   if (f.beta > 0) c.belief.beta = f.beta;
   c.generator.beta = c.belief.beta;
-  if (f.user == "terminal") {
-    c.user.kind = UserConfig::Kind::kTerminal;
-    c.user.preset = "terminal";
+  if (f.user == "terminal" || f.user == "web") {
+    c.user.kind = f.user == "web" ? UserConfig::Kind::kWeb : UserConfig::Kind::kTerminal;
+    c.user.preset = f.user;
   } else {
     c.user.preset = f.user;
     c.user.beta = f.user_beta;

@@ -44,7 +44,7 @@ struct SessionFlags {
   std::string method = "CRED";
   int rounds = 20;
   uint64_t seed = 0;
-  std::string user = "default";  // default | user-study | kmeans:<i> | terminal
+  std::string user = "default";  // default | user-study | kmeans:<i> | terminal | web
   double user_beta = 0.0;           // 0: noiseless
   std::string session_id;           // empty: derived from domain, method, seed and time
   int samples = 0;                  // belief samples S; 0: default

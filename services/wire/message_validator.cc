@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -190,6 +191,9 @@ std::string MessageValidator::Check(const session_start_t& m) const {
   std::set<std::string> names(m.feature_names.begin(), m.feature_names.end());
   r.Require(names.size() == m.feature_names.size(), "feature names are not unique")
       .Require(!names.count(""), "empty feature name")
+      .Require(std::all_of(m.feature_units.begin(), m.feature_units.end(),
+                           [](const std::string& u) { return u.size() <= 32; }),
+               "a feature unit longer than 32 characters")
       .Require(m.theta_dim >= 0 && m.theta_dim <= c.limits.max_theta_dim, "theta_dim ",
                m.theta_dim, " outside [0, ", c.limits.max_theta_dim, "]")
       .Require(c.theta_dim == 0 || m.theta_dim == c.theta_dim, "theta_dim ", m.theta_dim,
@@ -311,8 +315,10 @@ std::string MessageValidator::Check(const preference_t& m) const {
   Reason r;
   r.Merge("", CheckShape(m));
   CheckHeader(m.header, c, true, r);
-  r.Require(m.answer == preference_t::PREFER_A || m.answer == preference_t::PREFER_B,
-            "answer ", static_cast<int>(m.answer), " is neither +1 (A) nor -1 (B)")
+  r.Require(m.answer == preference_t::PREFER_A || m.answer == preference_t::PREFER_B ||
+                m.answer == preference_t::WITHDRAWN,
+            "answer ", static_cast<int>(m.answer), " is neither +1 (A), -1 (B) nor 0 (withdrawn)")
+      .Require(m.reason.size() <= 1024, "reason of ", m.reason.size(), " bytes (at most 1024)")
       .Require(!m.source.empty(), "empty source")
       .Require(FiniteNonNegative(m.response_ms), "response_ms ", m.response_ms,
                " is not a finite non-negative number");
@@ -360,7 +366,11 @@ std::string MessageValidator::Check(const round_t& m) const {
                " is not a finite non-negative number")
       .Require(FiniteNonNegative(m.generation_ms), "generation_ms ", m.generation_ms,
                " is not a finite non-negative number")
-      .Require(m.environments_evaluated >= 0, "negative environments_evaluated");
+      .Require(m.environments_evaluated >= 0, "negative environments_evaluated")
+      .Require(FiniteNonNegative(m.response_ms), "response_ms ", m.response_ms,
+               " is not a finite non-negative number")
+      .Require(m.answer_source.size() <= 64, "answer_source of ", m.answer_source.size(),
+               " bytes (at most 64)");
   return r.text();
 }
 

@@ -93,6 +93,7 @@ session_start_t Start() {
   m.num_rounds = 10;
   m.num_features = 3;
   m.feature_names = {"length", "grass", "asphalt"};
+  m.feature_units = std::vector<std::string>(m.feature_names.size());
   m.theta_dim = 2;
   m.has_true_w = true;
   m.true_w = {-0.5, -0.5, -0.7};

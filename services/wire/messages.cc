@@ -1,10 +1,15 @@
 #include "services/wire/messages.h"
 
+#include <cctype>
 #include <chrono>
+#include <map>
 #include <random>
+#include <sstream>
+#include <stdexcept>
 #include <utility>
 
 #include "common/check.h"
+#include "lcmtypes/cred_wire_layouts.h"
 
 namespace cred {
 
@@ -47,7 +52,76 @@ std::string Prefixed(const std::string& prefix, const std::string& error) {
   return error.empty() ? error : prefix + error;
 }
 
+// Each type's fields in wire order, from the .lcm files (lcmtypes/CMakeLists.txt).
+const char* LayoutOf(const std::string& type_name) {
+  static const std::map<std::string, const char*> kLayouts = [] {
+    std::map<std::string, const char*> layouts;
+    for (const auto& [name, layout] : kWireLayouts) layouts[name] = layout;
+    return layouts;
+  }();
+  const auto it = kLayouts.find(type_name);
+  return it == kLayouts.end() ? nullptr : it->second;
+}
+
+constexpr char kTruncated[] = "truncated or inconsistent lengths";
+
+// Walks `layout` from *pos as lcm-gen's decoder reads it; "" or why it cannot.
+std::string WalkLayout(const std::string& layout, const uint8_t* data, size_t size, size_t* pos) {
+  std::map<std::string, int64_t> values;  // the fields marked =name
+  const auto take = [&](size_t n) {
+    if (size - *pos < n) return false;
+    *pos += n;
+    return true;
+  };
+  const auto big_endian = [&](int bytes) {
+    uint32_t v = 0;
+    for (int i = bytes; i > 0; --i) v = (v << 8) | data[*pos - static_cast<size_t>(i)];
+    return bytes == 2 ? int64_t{static_cast<int16_t>(v)} : int64_t{static_cast<int32_t>(v)};
+  };
+  std::istringstream fields(layout);
+  for (std::string field; fields >> field;) {
+    // The dimensions; the decoder sizes the columns only when there is a row.
+    int64_t repeat = 1;
+    for (size_t star; (star = field.find('*')) != std::string::npos; field.erase(0, star + 1)) {
+      const std::string dim = field.substr(0, star);
+      const int64_t count =
+          std::isdigit(static_cast<unsigned char>(dim[0])) ? std::stoll(dim) : values.at(dim);
+      if (repeat > 0 && count < 0) return "array count " + std::to_string(count) + " out of range";
+      repeat *= count;
+    }
+    const size_t equals = field.find('=');
+    const std::string kind = field.substr(0, equals);
+    if (kind == "1" || kind == "2" || kind == "4" || kind == "8") {
+      const int bytes = kind[0] - '0';
+      if (!take(static_cast<size_t>(repeat) * static_cast<size_t>(bytes))) return kTruncated;
+      if (equals != std::string::npos) values[field.substr(equals + 1)] = big_endian(bytes);
+    } else if (kind == "s") {
+      for (int64_t i = 0; i < repeat; ++i) {
+        if (!take(4)) return kTruncated;
+        const int64_t length = big_endian(4);
+        if (length < 1) return "string length " + std::to_string(length) + " out of range";
+        if (!take(static_cast<size_t>(length))) return kTruncated;
+      }
+    } else {
+      const char* nested = LayoutOf(kind);
+      if (nested == nullptr) throw std::logic_error("no wire layout for " + kind);
+      for (int64_t i = 0; i < repeat; ++i) {
+        std::string error = WalkLayout(nested, data, size, pos);
+        if (!error.empty()) return error;
+      }
+    }
+  }
+  return "";
+}
+
 }  // namespace
+
+std::string CheckEncoding(const std::string& type_name, const uint8_t* data, size_t size) {
+  const char* layout = LayoutOf(type_name);
+  if (layout == nullptr) throw std::logic_error("no wire layout for " + type_name);
+  size_t pos = 0;
+  return WalkLayout(layout, data, size, &pos);
+}
 
 int64_t NowUtime() {
   return std::chrono::duration_cast<std::chrono::microseconds>(
@@ -86,6 +160,7 @@ std::string CheckShape(const header_t&) { return ""; }
 
 std::string CheckShape(const session_start_t& m) {
   return FirstError({CountMismatch("feature_names", m.num_features, m.feature_names),
+                     CountMismatch("feature_units", m.num_features, m.feature_units),
                      CountMismatch("true_w", m.num_features, m.true_w),
                      m.theta_dim < 0 ? "theta_dim: negative" : ""});
 }

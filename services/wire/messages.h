@@ -90,6 +90,15 @@ std::string CheckShape(const session_end_t& message);
 std::string CheckShape(const ack_t& message);
 std::string CheckShape(const history_t& message);
 
+// "" when lcm-gen's decoder of the type named type_name (T::getTypeName())
+// can run on the `size` bytes after its type fingerprint, else why not: every
+// array count it sizes an array by is non-negative, every string length is at
+// least 1 and within the bytes, nothing is truncated. lcm-gen 1.3.1 checks a
+// string's length only against the bytes left, so a length of INT32_MIN made
+// it copy 2 GB from past the buffer: one datagram crashed any service.
+// DecodeMessage (transport.h) checks this before decoding.
+std::string CheckEncoding(const std::string& type_name, const uint8_t* data, size_t size);
+
 // n as an array count; throws InvalidArgument naming `what` when n exceeds
 // kMaxMessageCount.
 int16_t MessageCount(size_t n, const char* what);

@@ -30,6 +30,12 @@ int RunService(const std::string& name, const std::function<void(Transport&)>& b
     transport.Start();
     body(transport);
     transport.Stop();
+    if (transport.authenticated()) {
+      const MessageAuthenticator::Stats stats = transport.authentication_stats();
+      spdlog::info("{}: accepted {} signed messages; dropped {} unsigned, {} wrongly signed, {} "
+                   "replayed",
+                   name, stats.accepted, stats.unsigned_messages, stats.bad_mac, stats.replayed);
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: error: %s\n", name.c_str(), e.what());
     return 1;

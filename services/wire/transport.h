@@ -63,8 +63,9 @@ struct RawView {
 using SubscriptionId = int64_t;
 
 // "" when raw decodes as exactly one T (fingerprint, lengths, no trailing
-// bytes), else why not. Never throws: lcm-gen's decoder throws
-// std::length_error / std::bad_alloc for negative lengths, which is caught.
+// bytes), else why not. Never throws: what lcm-gen's decoder would crash on
+// is refused first (CheckEncoding, messages.h), and the std::length_error /
+// std::bad_alloc it throws on negative lengths is caught.
 // Typed subscriptions use it; so can a raw handler that decodes by channel.
 template <class T>
 std::string DecodeMessage(const RawView& raw, T* message);
@@ -237,6 +238,10 @@ std::string DecodeMessage(const RawView& raw, T* message) {
   for (int i = 0; i < 8; ++i) fingerprint = (fingerprint << 8) | raw.data[i];
   if (fingerprint != static_cast<uint64_t>(T::getHash())) {
     return "not a " + type + " (type fingerprint mismatch)";
+  }
+  if (std::string bad = CheckEncoding(T::getTypeName(), raw.data + 8, raw.size - 8);
+      !bad.empty()) {
+    return "malformed " + type + ": " + bad;
   }
   int decoded = -1;
   try {

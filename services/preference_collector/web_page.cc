@@ -1,0 +1,334 @@
+#include "services/preference_collector/web_page.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <nlohmann/json.hpp>
+
+namespace cred {
+namespace {
+
+// The page: two panels side by side (A left, B right), buttons and keys,
+// "round k of N", a waiting indicator with the time so far, the end page.
+// It polls /api/state; the response time runs from the moment both pictures
+// are on the screen to the click or key.
+constexpr const char* kPageHtml = R"html(<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<title>Which do you prefer?</title>
+<style>
+ body{font-family:sans-serif;margin:0;background:#f4f4f4;color:#222}
+ header{display:flex;justify-content:space-between;align-items:baseline;padding:10px 20px;background:#fff;border-bottom:1px solid #ccc}
+ h1{font-size:1.3em;margin:0}
+ #progress{font-size:1.1em;font-weight:bold}
+ main{padding:12px 20px}
+ .panels{display:flex;gap:16px}
+ figure{flex:1;margin:0;background:#fff;border:2px solid #bbb;border-radius:6px;padding:8px;text-align:center}
+ figure h2{margin:4px 0 8px;font-size:1.4em}
+ .drawing svg{width:100%;height:auto;max-height:70vh}
+ button{font-size:1.3em;padding:10px 40px;margin:10px;border-radius:6px;border:1px solid #666;background:#e8f0ff;cursor:pointer}
+ button:disabled{background:#ddd;color:#888;cursor:default}
+ #message{color:#a00;min-height:1.4em;margin:6px 0}
+ #waiting,#end{font-size:1.4em;text-align:center;padding:60px}
+ table{border-collapse:collapse;margin:8px auto}
+ td,th{border:1px solid #bbb;padding:3px 10px;text-align:right}
+ .hidden{display:none}
+</style></head>
+<body>
+<header><h1 id="title">Which do you prefer?</h1><span id="progress"></span></header>
+<main>
+ <div id="message" role="alert"></div>
+ <section id="query" class="hidden">
+  <div class="panels">
+   <figure id="panel-a"><h2>A</h2><div class="drawing" id="drawing-a"></div>
+    <button id="choose-a" disabled>I prefer A</button></figure>
+   <figure id="panel-b"><h2>B</h2><div class="drawing" id="drawing-b"></div>
+    <button id="choose-b" disabled>I prefer B</button></figure>
+  </div>
+  <p style="text-align:center;color:#555">Keys: A or &larr; for A, B or &rarr; for B.</p>
+  <details id="feature-details" class="hidden"><summary>Feature values</summary>
+   <table id="features"></table></details>
+ </section>
+ <section id="waiting">Preparing the next question&hellip; <span id="waited"></span></section>
+ <section id="end" class="hidden"></section>
+</main>
+<script>
+"use strict";
+let shown = null;    // {round, t0, answered}
+// For measuring (tests/web_latency.cc): when each answer was given and when
+// the next round's pictures were on the screen, in performance.now() ms.
+window.credTimings = [];
+let sending = false;
+let loading = null;  // the round whose pictures are being fetched
+const $ = (id) => document.getElementById(id);
+function show(id) { for (const s of ["query", "waiting", "end"]) $(s).classList.toggle("hidden", s !== id); }
+function buttons(on) { $("choose-a").disabled = !on; $("choose-b").disabled = !on; }
+async function loadRound(s) {
+  loading = s.round;
+  const get = async (o) => { const r = await fetch(`/api/query/${s.round}/${o}.svg`, {cache: "no-store"});
+                             if (!r.ok) throw new Error(await r.text()); return r.text(); };
+  try {
+    const [a, b] = await Promise.all([get("a"), get("b")]);
+    $("drawing-a").innerHTML = a;
+    $("drawing-b").innerHTML = b;
+    const rows = (s.features || []).map(f => `<tr><th>${f.name}${f.unit ? " (" + f.unit + ")" : ""}</th><td>${f.a.toPrecision(4)}</td><td>${f.b.toPrecision(4)}</td></tr>`);
+    $("features").innerHTML = "<tr><th></th><th>A</th><th>B</th></tr>" + rows.join("");
+    $("feature-details").classList.toggle("hidden", rows.length === 0);
+    show("query");
+    requestAnimationFrame(() => {
+      shown = {round: s.round, t0: performance.now(), answered: false};
+      const last = window.credTimings[window.credTimings.length - 1];
+      if (last && last.round < s.round && last.next_shown === undefined) last.next_shown = shown.t0;
+      $("query").dataset.round = String(s.round);
+      $("message").textContent = "";
+      buttons(true);
+    });
+  } catch (e) {
+    $("message").textContent = "Could not load the pictures: " + e.message;
+  } finally { loading = null; }
+}
+function render(s) {
+  $("progress").textContent = s.num_rounds > 0 ? `Round ${s.round} of ${s.num_rounds}` : "";
+  if (s.phase === "query") {
+    if ((!shown || shown.round !== s.round) && loading !== s.round) loadRound(s);
+  } else if (s.phase === "waiting") {
+    show("waiting");
+    buttons(false);
+    $("waited").textContent = (s.waited_ms / 1000).toFixed(1) + " s";
+  } else {
+    show("end");
+    buttons(false);
+    $("progress").textContent = "";
+    $("end").textContent = s.message;
+    document.body.dataset.ended = "1";
+  }
+}
+async function poll() {
+  try {
+    render(await (await fetch("/api/state", {cache: "no-store"})).json());
+  } catch (e) {
+    $("message").textContent = "Lost contact with the collector; retrying...";
+  }
+  if (!document.body.dataset.ended) setTimeout(poll, 200);
+}
+async function choose(choice) {
+  if (!shown || shown.answered || sending) return;
+  sending = true;
+  buttons(false);
+  const now = performance.now();
+  const response_ms = now - shown.t0;
+  try {
+    const r = await fetch("/api/answer", {method: "POST", headers: {"Content-Type": "application/json"},
+      body: JSON.stringify({round: shown.round, choice, response_ms})});
+    const reply = await r.json();
+    if (r.ok) {
+      shown.answered = true;
+      window.credTimings.push({round: shown.round, clicked: now});
+      $("message").textContent = "";
+      show("waiting");
+    }
+    else { $("message").textContent = reply.error; if (!reply.closed) buttons(true); }
+  } catch (e) {
+    $("message").textContent = "The answer did not reach the collector; try again.";
+    buttons(true);
+  } finally { sending = false; }
+}
+$("choose-a").addEventListener("click", () => choose("A"));
+$("choose-b").addEventListener("click", () => choose("B"));
+document.addEventListener("keydown", (e) => {
+  if (e.key === "a" || e.key === "A" || e.key === "ArrowLeft") choose("A");
+  else if (e.key === "b" || e.key === "B" || e.key === "ArrowRight") choose("B");
+});
+poll();
+</script>
+</body></html>
+)html";
+
+HttpReply Json(int status, const nlohmann::json& body) {
+  return {status, "application/json", body.dump()};
+}
+
+HttpReply Error(int status, const std::string& message, bool closed = false) {
+  return Json(status, {{"error", message}, {"closed", closed}});
+}
+
+// "K" → K when it is a round number (1..10^6), else nullopt.
+std::optional<int> ParseRound(const std::string& text) {
+  if (text.empty() || text.size() > 7) return std::nullopt;
+  for (char c : text) {
+    if (c < '0' || c > '9') return std::nullopt;
+  }
+  const int round = std::atoi(text.c_str());
+  return round >= 1 ? std::optional<int>(round) : std::nullopt;
+}
+
+}  // namespace
+
+WebPage::WebPage(Options options) : options_(std::move(options)) {}
+
+void WebPage::NewSession() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  phase_ = Phase::kWaiting;
+  query_.reset();
+  answer_.reset();
+  end_message_.clear();
+  waiting_since_ = std::chrono::steady_clock::now();
+}
+
+void WebPage::Show(WebQuery q) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (phase_ == Phase::kEnded) return;
+  if (query_ && query_->round == q.round && answer_) return;  // a re-sent query, answered
+  query_ = std::move(q);
+  answer_.reset();
+  phase_ = Phase::kQuery;
+}
+
+void WebPage::ShowWaiting() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (phase_ == Phase::kEnded) return;
+  phase_ = Phase::kWaiting;
+  waiting_since_ = std::chrono::steady_clock::now();
+}
+
+void WebPage::ShowEnd(const std::string& message) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  phase_ = Phase::kEnded;
+  end_message_ = message;
+}
+
+std::optional<WebAnswer> WebPage::WaitForAnswer(int round, std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  cv_.wait_for(lock, timeout, [&] { return closed_ || (answer_ && answer_->round == round); });
+  if (answer_ && answer_->round == round) return answer_;
+  return std::nullopt;
+}
+
+bool WebPage::WaitUntilEndSeen(std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (phase_ != Phase::kEnded) return false;
+  return cv_.wait_for(lock, timeout, [&] { return end_seen_; });
+}
+
+void WebPage::Close() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    closed_ = true;
+  }
+  cv_.notify_all();
+}
+
+int64_t WebPage::refused() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return refused_;
+}
+
+HttpReply WebPage::Handle(const std::string& method, const std::string& raw_path,
+                          const std::string& body) {
+  const std::string path = raw_path.substr(0, raw_path.find('?'));
+  const bool get = method == "GET" || method == "HEAD";
+  if (path == "/" || path == "/index.html") {
+    if (!get) return Error(405, "use GET for " + path);
+    return {200, "text/html; charset=utf-8", kPageHtml};
+  }
+  if (path == "/api/state") {
+    if (!get) return Error(405, "use GET for " + path);
+    return State();
+  }
+  if (path == "/api/answer") {
+    if (method != "POST") return Error(405, "use POST for " + path);
+    return TakeAnswer(body);
+  }
+  const std::string prefix = "/api/query/";
+  if (path.compare(0, prefix.size(), prefix) == 0) {
+    if (!get) return Error(405, "use GET for " + path);
+    // /api/query/K/a.svg or /api/query/K/b.svg
+    const std::string rest = path.substr(prefix.size());
+    const size_t slash = rest.find('/');
+    const std::string file = slash == std::string::npos ? "" : rest.substr(slash + 1);
+    const auto round = ParseRound(rest.substr(0, slash));
+    if (!round || (file != "a.svg" && file != "b.svg")) {
+      return Error(404, "no such drawing: " + path);
+    }
+    return Svg(*round, file[0]);
+  }
+  return Error(404, "no such page: " + path);
+}
+
+HttpReply WebPage::State() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  nlohmann::json s;
+  s["phase"] = phase_ == Phase::kQuery ? "query" : phase_ == Phase::kWaiting ? "waiting" : "ended";
+  s["round"] = query_ ? query_->round : 0;
+  s["num_rounds"] = query_ ? query_->num_rounds : 0;
+  s["waited_ms"] = phase_ == Phase::kWaiting
+                       ? std::chrono::duration<double, std::milli>(
+                             std::chrono::steady_clock::now() - waiting_since_)
+                             .count()
+                       : 0.0;
+  s["message"] = end_message_;
+  if (phase_ == Phase::kEnded && !end_seen_) {
+    end_seen_ = true;
+    cv_.notify_all();
+  }
+  nlohmann::json features = nlohmann::json::array();
+  if (query_ && options_.show_features) {
+    for (const WebQuery::Feature& f : query_->features) {
+      features.push_back({{"name", f.name}, {"unit", f.unit}, {"a", f.a}, {"b", f.b}});
+    }
+  }
+  s["features"] = features;
+  return Json(200, s);
+}
+
+HttpReply WebPage::Svg(int round, char option) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!query_ || query_->round != round || phase_ != Phase::kQuery) {
+    return Error(404, "round " + std::to_string(round) + " is not open");
+  }
+  return {200, "image/svg+xml", option == 'a' ? query_->svg_a : query_->svg_b};
+}
+
+HttpReply WebPage::TakeAnswer(const std::string& body) {
+  const nlohmann::json request = nlohmann::json::parse(body, nullptr, /*allow_exceptions=*/false);
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto refuse = [&](int status, const std::string& message, bool closed = false) {
+    ++refused_;
+    return Error(status, message, closed);
+  };
+  if (!request.is_object() || !request.contains("round") || !request["round"].is_number_integer() ||
+      !request.contains("choice") || !request["choice"].is_string()) {
+    return refuse(400, "an answer is {\"round\": K, \"choice\": \"A\" or \"B\", \"response_ms\": T}");
+  }
+  const auto round = request["round"].get<int64_t>();
+  const std::string choice = request["choice"].get<std::string>();
+  if (choice != "A" && choice != "B") return refuse(400, "choice must be \"A\" or \"B\"");
+  double response_ms = 0;
+  if (request.contains("response_ms")) {
+    if (!request["response_ms"].is_number()) return refuse(400, "response_ms must be a number");
+    response_ms = request["response_ms"].get<double>();
+    if (!std::isfinite(response_ms) || response_ms < 0 || response_ms > 1e9) {
+      return refuse(400, "response_ms must be between 0 and 10^9");
+    }
+  }
+  if (phase_ == Phase::kEnded) return refuse(409, "the session is over", true);
+  if (!query_) return refuse(409, "no question is open yet");
+  if (round != query_->round) {
+    return refuse(409, "round " + std::to_string(round) + " is not open (the open round is " +
+                           std::to_string(query_->round) + "); reload the page");
+  }
+  const int sign = choice == "A" ? 1 : -1;
+  if (answer_) {
+    if (answer_->choice == sign) {
+      return Json(200, {{"accepted", true}, {"repeat", true}});  // idempotent
+    }
+    return refuse(409, "round " + std::to_string(round) + " was already answered " +
+                           (answer_->choice > 0 ? "A" : "B"));
+  }
+  answer_ = WebAnswer{static_cast<int>(round), sign, response_ms};
+  phase_ = Phase::kWaiting;
+  waiting_since_ = std::chrono::steady_clock::now();
+  cv_.notify_all();
+  return Json(200, {{"accepted", true}, {"repeat", false}});
+}
+
+}  // namespace cred

@@ -1,0 +1,105 @@
+#pragma once
+// The participant's page of the web collector (docs/web-collector.md): what
+// it shows (the open query drawn by the domain, "round k of N", a waiting
+// indicator, the end) and the answers it takes. The HTTP server
+// (web_server.h) hands every request to Handle(), so the request handling is
+// tested and fuzzed without sockets.
+//
+//   GET  /                     the page (HTML with its script)
+//   GET  /api/state            JSON: phase, round, num_rounds, waited_ms, features, message
+//   GET  /api/query/K/a.svg    the drawing of option A (B: b.svg) of round K, while open
+//   POST /api/answer           {"round": K, "choice": "A"|"B", "response_ms": T}
+//
+// Answers are idempotent: the first answer to the open round is taken; the
+// same answer again (a double click, a reload, a second tab) is acknowledged
+// and changes nothing; a different answer to an answered round, or an answer
+// to a round that is not open, is refused (409) with a message for the page.
+// The participant never sees the method's name: the page has none to show.
+
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace cred {
+
+struct WebQuery {
+  int round = 0;
+  int num_rounds = 0;
+  std::string svg_a, svg_b;  // the domain's drawings of options A and B
+  struct Feature {
+    std::string name, unit;
+    double a = 0, b = 0;
+  };
+  std::vector<Feature> features;  // shown only when the page shows features
+};
+
+struct WebAnswer {
+  int round = 0;
+  int choice = 0;            // +1: A, -1: B
+  double response_ms = 0;    // measured in the browser, from the picture to the click
+};
+
+struct HttpReply {
+  int status = 200;
+  std::string content_type = "application/json";
+  std::string body;
+};
+
+class WebPage {
+ public:
+  struct Options {
+    bool show_features = true;  // a study may hide the feature values
+    std::string title = "Which do you prefer?";
+  };
+
+  WebPage() : WebPage(Options()) {}
+  explicit WebPage(Options options);
+
+  // A new session: forgets the last one's rounds and end.
+  void NewSession();
+  // Opens a round: the page shows q until it is answered.
+  void Show(WebQuery q);
+  // Between rounds: the page shows that the next question is being prepared.
+  void ShowWaiting();
+  // The session is over; message is shown on the end page.
+  void ShowEnd(const std::string& message);
+
+  // Waits up to timeout for the answer to `round`; nullopt on timeout or
+  // after Close().
+  std::optional<WebAnswer> WaitForAnswer(int round, std::chrono::milliseconds timeout);
+  // After ShowEnd: waits up to timeout until a page has fetched the end (so
+  // a participant sees it before the server goes away). True when one did.
+  bool WaitUntilEndSeen(std::chrono::milliseconds timeout);
+  // Wakes every waiter; later waits return at once.
+  void Close();
+
+  // Handles one request. Never throws: malformed requests get a 4xx reply.
+  HttpReply Handle(const std::string& method, const std::string& path,
+                   const std::string& body);
+
+  // Refused answers so far (stale rounds, changed answers, malformed bodies).
+  int64_t refused() const;
+
+ private:
+  enum class Phase { kWaiting, kQuery, kEnded };
+  HttpReply State() const;
+  HttpReply Svg(int round, char option) const;
+  HttpReply TakeAnswer(const std::string& body);
+
+  Options options_;
+  mutable std::mutex mutex_;
+  mutable std::condition_variable cv_;
+  Phase phase_ = Phase::kWaiting;
+  std::optional<WebQuery> query_;           // the open (or last) round
+  std::optional<WebAnswer> answer_;         // the answer to query_, once given
+  std::chrono::steady_clock::time_point waiting_since_ = std::chrono::steady_clock::now();
+  std::string end_message_;
+  bool closed_ = false;
+  mutable bool end_seen_ = false;  // a page fetched the state after ShowEnd
+  int64_t refused_ = 0;
+};
+
+}  // namespace cred

@@ -1,0 +1,129 @@
+#include "services/preference_collector/web_page.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <thread>
+
+namespace cred {
+namespace {
+
+using ::testing::HasSubstr;
+using json = nlohmann::json;
+
+WebQuery Query(int round) {
+  WebQuery q;
+  q.round = round;
+  q.num_rounds = 6;
+  q.svg_a = "<svg id='a'/>";
+  q.svg_b = "<svg id='b'/>";
+  q.features = {{"length", "km", 1.5, 2.5}};
+  return q;
+}
+
+json State(WebPage& page) { return json::parse(page.Handle("GET", "/api/state", "").body); }
+
+HttpReply Answer(WebPage& page, int round, const std::string& choice, double ms = 100) {
+  return page.Handle("POST", "/api/answer",
+                     json{{"round", round}, {"choice", choice}, {"response_ms", ms}}.dump());
+}
+
+TEST(WebPageTest, ShowsTheOpenRoundAndTakesItsAnswerOnce) {
+  WebPage page;
+  EXPECT_EQ(State(page)["phase"], "waiting");
+  page.Show(Query(2));
+  const json s = State(page);
+  EXPECT_EQ(s["phase"], "query");
+  EXPECT_EQ(s["round"], 2);
+  EXPECT_EQ(s["num_rounds"], 6);
+  EXPECT_EQ(s["features"][0]["unit"], "km");
+  EXPECT_EQ(page.Handle("GET", "/api/query/2/a.svg", "").body, "<svg id='a'/>");
+  EXPECT_EQ(page.Handle("GET", "/api/query/2/b.svg?x=1", "").body, "<svg id='b'/>");
+  EXPECT_EQ(page.Handle("GET", "/api/query/1/a.svg", "").status, 404);
+
+  EXPECT_EQ(Answer(page, 2, "B", 1234.5).status, 200);
+  // The same answer again (double click, reload, second tab): acknowledged.
+  const HttpReply again = Answer(page, 2, "B");
+  EXPECT_EQ(again.status, 200);
+  EXPECT_EQ(json::parse(again.body)["repeat"], true);
+  // Another answer to the answered round, or to another round: refused.
+  const HttpReply changed = Answer(page, 2, "A");
+  EXPECT_EQ(changed.status, 409);
+  EXPECT_THAT(changed.body, HasSubstr("already answered B"));
+  const HttpReply stale = Answer(page, 1, "A");
+  EXPECT_EQ(stale.status, 409);
+  EXPECT_THAT(stale.body, HasSubstr("round 1 is not open"));
+  EXPECT_EQ(page.refused(), 2);
+
+  const auto answer = page.WaitForAnswer(2, std::chrono::milliseconds(0));
+  ASSERT_TRUE(answer.has_value());
+  EXPECT_EQ(answer->choice, -1);
+  EXPECT_DOUBLE_EQ(answer->response_ms, 1234.5);
+  EXPECT_EQ(State(page)["phase"], "waiting");
+}
+
+TEST(WebPageTest, MalformedRequestsGetClearErrors) {
+  WebPage page;
+  page.Show(Query(1));
+  for (const std::string body : {"", "{", "[]", "{\"round\": 1}", "{\"round\": \"1\", \"choice\": \"A\"}",
+                                 "{\"round\": 1, \"choice\": \"C\"}",
+                                 "{\"round\": 1, \"choice\": \"A\", \"response_ms\": -5}",
+                                 "{\"round\": 1, \"choice\": \"A\", \"response_ms\": \"fast\"}"}) {
+    const HttpReply r = page.Handle("POST", "/api/answer", body);
+    EXPECT_EQ(r.status, 400) << body;
+    EXPECT_TRUE(json::parse(r.body).contains("error")) << body;
+  }
+  EXPECT_EQ(page.Handle("GET", "/api/answer", "").status, 405);
+  EXPECT_EQ(page.Handle("POST", "/api/state", "").status, 405);
+  EXPECT_EQ(page.Handle("GET", "/nothing", "").status, 404);
+  EXPECT_EQ(page.Handle("GET", "/api/query/99999999/a.svg", "").status, 404);
+  EXPECT_EQ(page.Handle("GET", "/api/query/1/c.svg", "").status, 404);
+  EXPECT_FALSE(page.WaitForAnswer(1, std::chrono::milliseconds(0)).has_value());
+  // The page itself never names a method.
+  const HttpReply html = page.Handle("GET", "/", "");
+  EXPECT_THAT(html.content_type, HasSubstr("text/html"));
+  EXPECT_THAT(html.body, ::testing::Not(HasSubstr("CRED")));
+}
+
+TEST(WebPageTest, AWaiterWakesOnTheAnswerOrOnClose) {
+  WebPage page;
+  page.Show(Query(1));
+  std::thread answerer([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    Answer(page, 1, "A");
+  });
+  const auto answer = page.WaitForAnswer(1, std::chrono::seconds(10));
+  answerer.join();
+  ASSERT_TRUE(answer.has_value());
+  EXPECT_EQ(answer->choice, 1);
+
+  page.Show(Query(2));
+  std::thread closer([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    page.Close();
+  });
+  EXPECT_FALSE(page.WaitForAnswer(2, std::chrono::seconds(10)).has_value());
+  closer.join();
+}
+
+TEST(WebPageTest, TheEndIsShownAndRefusesAnswers) {
+  WebPage page;
+  page.Show(Query(6));
+  page.ShowEnd("The session is complete. Thank you!");
+  EXPECT_FALSE(page.WaitUntilEndSeen(std::chrono::milliseconds(0)));
+  const json s = State(page);
+  EXPECT_EQ(s["phase"], "ended");
+  EXPECT_EQ(s["message"], "The session is complete. Thank you!");
+  EXPECT_TRUE(page.WaitUntilEndSeen(std::chrono::milliseconds(0)));
+  const HttpReply late = Answer(page, 6, "A");
+  EXPECT_EQ(late.status, 409);
+  EXPECT_EQ(json::parse(late.body)["closed"], true);
+  // A new session starts from a clean page.
+  page.NewSession();
+  EXPECT_EQ(State(page)["phase"], "waiting");
+  EXPECT_EQ(State(page)["round"], 0);
+}
+
+}  // namespace
+}  // namespace cred
