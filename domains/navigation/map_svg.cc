@@ -3,8 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 #include <limits>
+#include <map>
+#include <set>
 #include <sstream>
+#include <utility>
 
 #include "common/check.h"
 #include "domains/svg_util.h"
@@ -31,11 +35,51 @@ class Frame {
   }
   double width() const { return width_; }
   double height() const { return height_; }
+  double pixels_per_metre() const { return scale_; }
 
  private:
   Eigen::Vector2d lo_, hi_;
   double margin_, scale_ = 1.0, width_ = 0.0, height_ = 0.0;
 };
+
+// The stretches of a path it drives more than once (either way), with how
+// often: a route that repeats a street must look different from one that
+// does not. Keys are the stretch's ends rounded to 0.1 m.
+std::map<std::pair<std::pair<long, long>, std::pair<long, long>>, int> Repeats(
+    const std::vector<Eigen::Vector2d>& path) {
+  const auto key = [](const Eigen::Vector2d& p) {
+    return std::make_pair(std::lround(p.x() * 10), std::lround(p.y() * 10));
+  };
+  std::map<std::pair<std::pair<long, long>, std::pair<long, long>>, int> count;
+  for (size_t i = 0; i + 1 < path.size(); ++i) {
+    auto a = key(path[i]), b = key(path[i + 1]);
+    if (a == b) continue;
+    if (b < a) std::swap(a, b);
+    ++count[{a, b}];
+  }
+  for (auto it = count.begin(); it != count.end();) it = it->second > 1 ? std::next(it) : count.erase(it);
+  return count;
+}
+
+// A scale bar of a round length, at most a quarter of the picture's width.
+std::string ScaleBar(const Frame& frame, double x, double y) {
+  double metres = 1;
+  for (double m : {1., 2., 5., 10., 20., 50., 100., 200., 500., 1000., 2000., 5000., 10000., 20000., 50000.}) {
+    if (m * frame.pixels_per_metre() <= frame.width() / 4) metres = m;
+  }
+  const double px = metres * frame.pixels_per_metre();
+  std::ostringstream svg;
+  svg << "<g id=\"scale-bar\" stroke=\"#222222\" stroke-width=\"2\">"
+      << "<line x1=\"" << Num(x - px) << "\" y1=\"" << Num(y) << "\" x2=\"" << Num(x) << "\" y2=\"" << Num(y)
+      << "\"/><line x1=\"" << Num(x - px) << "\" y1=\"" << Num(y - 5) << "\" x2=\"" << Num(x - px) << "\" y2=\""
+      << Num(y + 5) << "\"/><line x1=\"" << Num(x) << "\" y1=\"" << Num(y - 5) << "\" x2=\"" << Num(x) << "\" y2=\""
+      << Num(y + 5) << "\"/><text x=\"" << Num(x - px / 2) << "\" y=\"" << Num(y - 8)
+      << "\" text-anchor=\"middle\" stroke=\"none\" fill=\"#222222\">"
+      << (metres >= 1000 ? std::to_string(static_cast<int>(metres / 1000)) + " km"
+                         : std::to_string(static_cast<int>(metres)) + " m")
+      << "</text></g>\n";
+  return svg.str();
+}
 
 std::string Points(const Frame& frame, const std::vector<Eigen::Vector2d>& points) {
   std::string out;
@@ -113,6 +157,34 @@ std::string RenderMapSvg(const MapPicture& picture) {
       svg << "<text x=\"" << Num(px.front().x() + 10.0) << "\" y=\"" << Num(px.front().y() + dy)
           << "\" fill=\"" << style.colour << "\" font-weight=\"bold\" font-size=\"18\">" << style.label
           << "</text>\n";
+      // Streets driven more than once: "×n" once in the middle of each run
+      // of stretches driven n times (a run driven back and forth is labelled once).
+      const auto repeats = Repeats(t.path);
+      const auto times = [&](size_t k) {
+        auto key = [](const Eigen::Vector2d& p) {
+          return std::make_pair(std::lround(p.x() * 10), std::lround(p.y() * 10));
+        };
+        auto a = key(t.path[k]), b = key(t.path[k + 1]);
+        if (b < a) std::swap(a, b);
+        const auto it = repeats.find({a, b});
+        return it == repeats.end() ? 1 : it->second;
+      };
+      std::set<std::pair<long, long>> labelled;
+      for (size_t k = 0; k + 1 < t.path.size();) {
+        const int n = times(k);
+        size_t end = k + 1;
+        while (end + 1 < t.path.size() && times(end) == n) ++end;
+        if (n > 1) {
+          const Eigen::Vector2d m = px[(k + end) / 2];
+          if (labelled.insert({std::lround(m.x() / 8), std::lround(m.y() / 8)}).second) {
+            svg << "<text class=\"repeat\" x=\"" << Num(m.x() + 6.0) << "\" y=\""
+                << Num(m.y() + (i == 0 ? -6.0 : 14.0)) << "\" fill=\"" << style.colour
+                << "\" font-weight=\"bold\" font-size=\"14\" stroke=\"#ffffff\" stroke-width=\"3\" "
+                << "paint-order=\"stroke\">\u00d7" << n << "</text>\n";
+          }
+        }
+        k = end;
+      }
     }
     svg << "</g>\n";
   }
@@ -148,6 +220,7 @@ std::string RenderMapSvg(const MapPicture& picture) {
   y += 20.0;
   svg << "<circle cx=\"35\" cy=\"" << Num(y) << "\" r=\"6\" fill=\"#fbc02d\" stroke=\"#5d4037\"/><text x=\"58\" y=\""
       << Num(y + 5) << "\">goal</text>\n</g>\n";
+  svg << ScaleBar(frame, frame.width() - 20.0, legend_top + 10.0);
   if (!picture.credit.empty())
     svg << "<text id=\"credit\" x=\"" << Num(frame.width() - 10.0) << "\" y=\"" << Num(height - 10.0)
         << "\" text-anchor=\"end\" font-size=\"12\" fill=\"#444444\">" << Escape(picture.credit)

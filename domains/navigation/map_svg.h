@@ -30,9 +30,11 @@ struct MapPicture {
 };
 
 // A standalone SVG document. Trajectory A is blue and solid, B magenta and
-// dashed (narrower, on top), each with arrowheads along it and a label at its
-// start; both appear in the legend. Throws InvalidArgument for more than two
-// or null trajectories, a picture with no streets, or non-finite coordinates.
+// dashed (narrower, on top), each with arrowheads along it, a label at its
+// start, and "×n" on every stretch it drives n > 1 times; the trajectories
+// drawn appear in the legend (a null one is left out), and a scale bar of a
+// round length sits beside it. Throws InvalidArgument for more than two
+// trajectories, a picture with no streets, or non-finite coordinates.
 std::string RenderMapSvg(const MapPicture& picture);
 
 }  // namespace cred

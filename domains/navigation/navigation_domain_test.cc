@@ -1,3 +1,4 @@
+#include "domains/navigation/map_svg.h"
 #include "domains/navigation/navigation_domain.h"
 
 #include <expat.h>
@@ -530,6 +531,22 @@ TEST(NavigationDomain, DrawsBothTrajectoriesWithTheCredit) {
   EXPECT_EQ(only_b.polylines_in.count("trajectory-A"), 0u);
   EXPECT_GT(only_b.polylines_in.count("trajectory-B"), 0u);
   EXPECT_THAT(only_b.text, Not(HasSubstr("trajectory A")));
+
+  // A scale bar; a route that drives a street twice is marked "×2" there.
+  EXPECT_THAT(ParseSvg(d.DrawSvg(*env, {&a})).text, HasSubstr(" m"));
+  MapPicture picture;
+  picture.streets.push_back({{Eigen::Vector2d(0, 0), Eigen::Vector2d(300, 0)}, "#888888"});
+  Trajectory back_and_forth;
+  back_and_forth.path = {Eigen::Vector2d(0, 0), Eigen::Vector2d(100, 0), Eigen::Vector2d(0, 0),
+                         Eigen::Vector2d(100, 0), Eigen::Vector2d(300, 0)};
+  Trajectory straight;
+  straight.path = {Eigen::Vector2d(0, 0), Eigen::Vector2d(300, 0)};
+  picture.trajectories = {&back_and_forth, &straight};
+  picture.goal = Eigen::Vector2d(300, 0);
+  const std::string repeats = RenderMapSvg(picture);
+  EXPECT_THAT(repeats, HasSubstr("id=\"scale-bar\""));
+  EXPECT_THAT(repeats, HasSubstr(">\u00d73</text>"));  // 0-100 m driven three times
+  EXPECT_EQ(repeats.find(">\u00d72</text>"), std::string::npos);
 
   // A synthetic city is not OSM data: no credit.
   const NavigationDomain city(SmallCity(), Defaults());

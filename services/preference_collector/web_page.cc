@@ -143,8 +143,11 @@ poll();
 </body></html>
 )html";
 
+// Paths and names may hold bytes that are not UTF-8 (a fuzzer found one in
+// a path echoed by an error): replaced, as dump() would otherwise throw.
 HttpReply Json(int status, const nlohmann::json& body) {
-  return {status, "application/json", body.dump()};
+  return {status, "application/json",
+          body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)};
 }
 
 HttpReply Error(int status, const std::string& message, bool closed = false) {

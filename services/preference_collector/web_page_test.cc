@@ -79,6 +79,10 @@ TEST(WebPageTest, MalformedRequestsGetClearErrors) {
   EXPECT_EQ(page.Handle("GET", "/nothing", "").status, 404);
   EXPECT_EQ(page.Handle("GET", "/api/query/99999999/a.svg", "").status, 404);
   EXPECT_EQ(page.Handle("GET", "/api/query/1/c.svg", "").status, 404);
+  // A path that is not UTF-8 is echoed in valid JSON (found by web_request_fuzzer).
+  const HttpReply odd = page.Handle("GET", "/api/ans\xf7" "er", "");
+  EXPECT_EQ(odd.status, 404);
+  EXPECT_FALSE(json::parse(odd.body, nullptr, false).is_discarded());
   EXPECT_FALSE(page.WaitForAnswer(1, std::chrono::milliseconds(0)).has_value());
   // The page itself never names a method.
   const HttpReply html = page.Handle("GET", "/", "");
