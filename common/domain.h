@@ -95,6 +95,14 @@ class Domain {
   // null entry leaves its slot out: {nullptr, &b} draws B alone, as B.
   virtual std::string DrawSvg(const Environment& env,
                               const std::vector<const Trajectory*>& trajectories) const = 0;
+
+  // A rendered picture (PNG bytes) of env with the trajectories, as a camera
+  // would see it, as DrawSvg takes them; "" when the domain has none, or
+  // cannot render on this machine. Slow (a renderer per call): not for loops.
+  virtual std::string DrawPicturePng(const Environment& /*env*/,
+                                     const std::vector<const Trajectory*>& /*trajectories*/) const {
+    return {};
+  }
 };
 
 }  // namespace cred

@@ -73,12 +73,15 @@ build() {
 }
 
 # The libFuzzer harnesses need clang and a build of their own (every library
-# instrumented); only the harnesses and what they link are built.
+# instrumented); only the harnesses and what they link are built, at -O1 with
+# line tables only (libFuzzer's advice; it builds in about 4 min on 2 cores,
+# against 10 with RelWithDebInfo).
 fuzz() {
   say "configuring the fuzz build in $fuzz_dir"
   mkdir -p "$fuzz_dir"
   cmake -S "$repo" -B "$fuzz_dir" -DCRED_BUILD_FUZZERS=ON -DCMAKE_CXX_COMPILER=clang++-14 \
-    -DCMAKE_BUILD_TYPE=RelWithDebInfo >"$fuzz_dir/configure.log" 2>&1 \
+    -DCMAKE_BUILD_TYPE=None "-DCMAKE_CXX_FLAGS=-O1 -gline-tables-only" \
+    >"$fuzz_dir/configure.log" 2>&1 \
     || { cat "$fuzz_dir/configure.log" >&2; say "error: fuzz configure failed"; return 1; }
   say "building the fuzz harnesses with $jobs jobs"
   cmake --build "$fuzz_dir" --target cred_fuzzers -j "$jobs" \

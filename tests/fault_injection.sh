@@ -355,7 +355,13 @@ if want mistakes; then
   new_trial interrupted
   start_services
   start_designer
-  sleep "$(awk "BEGIN {print $ref_ms / 2000}")"
+  # Mid-session, whatever the machine's speed: once two rounds are stored.
+  for _ in $(seq 600); do
+    [ "$(sqlite3 "$db" "select count(*) from rounds where session_id = '$session'" 2>/dev/null)" \
+      -ge 2 ] 2>/dev/null && break
+    kill -0 "${pid[designer]}" 2>/dev/null || break
+    sleep 0.05
+  done
   kill -INT "${pid[designer]}"
   wait_designer 30
   status=$(status_of "$db" "$session")

@@ -8,6 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <sstream>
+
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -252,6 +255,45 @@ TEST_F(ProtocolTest, WithoutASamplerTheSessionEndsAbortedNamingIt) {
   ASSERT_TRUE(session.has_value());
   EXPECT_EQ(session->status, SessionStatus::kAborted);
   EXPECT_NE(session->end_detail.find("belief sampler"), std::string::npos) << session->end_detail;
+}
+
+// A person who leaves (here: end of input at the terminal) is not waited for:
+// the collector withdraws the answer and the session ends aborted at once,
+// with the reason, long before the deadline.
+TEST_F(ProtocolTest, APersonLeavingAbortsTheSessionAtOnce) {
+  const std::string db = dir_->File("person-left.db");
+  Pipeline p(db);
+  std::istringstream no_input("");
+  std::ostringstream shown;
+  PreferenceCollector::Options person;
+  person.mode = PreferenceCollector::Options::Mode::kTerminal;
+  person.in = &no_input;
+  person.out = &shown;
+  p.collector = std::make_unique<PreferenceCollector>(p.transport, person);
+  SessionFlags flags;
+  flags.rounds = 3;
+  flags.session_id = "s";
+  flags.user = "terminal";
+  flags.evaluations = 8;
+  Designer::Options options;
+  options.config = SessionConfigFromFlags(flags, p.domain_config, *p.domain);
+  options.fingerprint = p.fingerprint;
+  options.deadline_ms = 60000;
+  Designer designer(p.transport, *p.domain, *p.backend, options);
+  const auto start = std::chrono::steady_clock::now();
+  designer.Start();
+  const Designer::Summary s = designer.Wait(20000);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_FALSE(s.completed);
+  EXPECT_LT(seconds, 10.0) << "the designer waited for its deadline";
+  EXPECT_NE(s.error.find("the participant left at round 1"), std::string::npos) << s.error;
+  const auto session = SessionStore::Open(db).LoadSession("s");
+  ASSERT_TRUE(session.has_value());
+  EXPECT_EQ(session->status, SessionStatus::kAborted);
+  EXPECT_NE(session->end_detail.find("end of input at the terminal"), std::string::npos)
+      << session->end_detail;
+  EXPECT_TRUE(SessionStore::Open(db).LoadRounds("s").empty());
 }
 
 }  // namespace

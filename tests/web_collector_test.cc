@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "common/session_store.h"
+#include "domains/tabletop/offscreen_render.h"
 #include "tests/browser.h"
 
 namespace cred {
@@ -97,8 +98,21 @@ TEST_P(WebCollectorTest, APersonAnswersAWholeSessionInChromium) {
   for (const char* method : {"CRED", "MBP", "RR-", "CR-DR"}) {
     EXPECT_EQ(text.find(method), std::string::npos) << "the page names the method: " << text;
   }
-  if (const char* shots = std::getenv("CRED_SCREENSHOT_DIR")) {
-    browser->Screenshot(std::string(shots) + "/web-collector-" + GetParam().domain + ".png");
+  const char* shots = std::getenv("CRED_SCREENSHOT_DIR");
+  if (shots) browser->Screenshot(std::string(shots) + "/web-collector-" + GetParam().domain + ".png");
+  // Tabletop: the MuJoCo picture of each path follows the drawings (where
+  // EGL works, as it does with Debian's Mesa).
+  if (GetParam().domain == "tabletop" && OffscreenRenderer::Available()) {
+    EXPECT_TRUE(browser->WaitFor(
+        "[...document.querySelectorAll('#picture-a img, #picture-b img')].filter(i => i.complete && "
+        "i.naturalWidth > 0).length === 2",
+        30000))
+        << "the rendered pictures never appeared";
+    if (shots) {
+      browser->Run("document.querySelector('#picture-a').scrollIntoView();");
+      browser->Screenshot(std::string(shots) + "/web-collector-tabletop-pictures.png");
+      browser->Run("window.scrollTo(0, 0);");
+    }
   }
   browser->Click("#choose-a");
 

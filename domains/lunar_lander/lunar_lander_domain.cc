@@ -181,6 +181,36 @@ std::string LunarLanderDomain::DrawSvg(const Environment& env,
     for (const Eigen::Vector2d& p : t->path) svg << X(p.x()) << "," << Y(p.y()) << " ";
     svg << "\"/>\n<circle cx=\"" << X(t->path.back().x()) << "\" cy=\"" << Y(t->path.back().y())
         << "\" r=\"5\" fill=\"" << colours[k] << "\"/>\n";
+    // The landing replayed in real time from its recorded states (the step
+    // index of each point, kFps steps a second), then held 1 s, on repeat.
+    if (t->states.size() == t->path.size() && t->path.size() >= 2) {
+      const double seconds = (t->states.back() - t->states.front()) / C::kFps;
+      std::ostringstream key_times;
+      key_times << std::setprecision(4);
+      for (size_t i = 0; i < t->states.size(); ++i) {
+        key_times << (i ? ";" : "")
+                  << (t->states[i] - t->states.front()) / C::kFps / (seconds + 1.0);
+      }
+      svg << "<g class=\"lander\"><rect x=\"-7\" y=\"-6\" width=\"14\" height=\"10\" rx=\"2\" fill=\""
+          << colours[k] << "\" stroke=\"#ffffff\"/><line x1=\"-6\" y1=\"4\" x2=\"-9\" y2=\"10\" stroke=\"#ffffff\"/>"
+          << "<line x1=\"6\" y1=\"4\" x2=\"9\" y2=\"10\" stroke=\"#ffffff\"/>"
+          << "<animateMotion dur=\"" << seconds + 1.0 << "s\" repeatCount=\"indefinite\" calcMode=\"linear\" "
+          << "keyPoints=\"";
+      // keyPoints follow the path's points by length; the times are the states'.
+      std::vector<double> along(1, 0.0);
+      for (size_t i = 1; i < t->path.size(); ++i) {
+        along.push_back(along.back() + std::hypot(X(t->path[i].x()) - X(t->path[i - 1].x()),
+                                                  Y(t->path[i].y()) - Y(t->path[i - 1].y())));
+      }
+      std::ostringstream key_points;
+      key_points << std::setprecision(4);
+      for (size_t i = 0; i < along.size(); ++i) {
+        key_points << (i ? ";" : "") << (along.back() > 0 ? along[i] / along.back() : 0.0);
+      }
+      svg << key_points.str() << ";1\" keyTimes=\"" << key_times.str() << ";1\" path=\"M";
+      for (const Eigen::Vector2d& p : t->path) svg << " " << X(p.x()) << "," << Y(p.y());
+      svg << "\"/></g>\n";
+    }
     svg << "<text x=\"" << 20 + 150 * k << "\" y=\"425\" fill=\"" << colours[k]
         << "\" font-family=\"sans-serif\" font-size=\"14\">" << labels[k]
         << (t->reached_goal ? " lands" : " fails") << "</text>\n</g>\n";

@@ -9,6 +9,7 @@
 #include "common/check.h"
 #include "common/seed.h"
 #include "common/splitmix.h"
+#include "domains/tabletop/tabletop_picture.h"
 #include "domains/tabletop/tabletop_svg.h"
 
 namespace cred {
@@ -221,6 +222,12 @@ FeatureRanges TabletopDomain::feature_ranges() const {
     ranges_ = {lo, hi};
   });
   return ranges_;
+}
+
+std::string TabletopDomain::DrawPicturePng(const Environment& env,
+                                           const std::vector<const Trajectory*>& trajectories) const {
+  if (!OffscreenRenderer::Available()) return {};
+  return EncodePng(RenderTabletopPicture(SceneOf(env), trajectories));
 }
 
 std::vector<std::string> TabletopDomain::feature_units() const {

@@ -100,6 +100,10 @@ class TabletopDomain : public Domain {
   const std::vector<std::string>& feature_names() const override { return feature_names_; }
   // Hover counts are waypoints over the object(s); length is in grid cells.
   std::vector<std::string> feature_units() const override;
+  // The MuJoCo scene rendered offscreen (tabletop_picture.h) with the cup
+  // paths; "" where EGL is not usable.
+  std::string DrawPicturePng(const Environment& env,
+                             const std::vector<const Trajectory*>& trajectories) const override;
   Eigen::VectorXd default_theta() const override { return default_theta_; }
   std::shared_ptr<const Environment> MakeEnvironment(const Eigen::VectorXd& theta) const override;
   Trajectory Plan(const Environment& env, const Eigen::VectorXd& w) const override;

@@ -25,16 +25,20 @@ RgbImage RenderTabletopPicture(const TabletopScene& scene, const std::vector<con
   TabletopScene::DataPtr data = scene.MakeData();
   std::vector<OffscreenRenderer::Polyline> paths;
   Eigen::Vector3d pose = scene.start_q();
+  bool posed = false;
   for (size_t k = 0; k < trajectories.size(); ++k) {
-    CRED_CHECK_ARG(trajectories[k] != nullptr, "trajectory " << k << " is null");
+    if (trajectories[k] == nullptr) continue;  // a slot left out
     const std::vector<Eigen::Vector3d> q = JointPath(*trajectories[k]);
     OffscreenRenderer::Polyline line;
     for (const Eigen::Vector3d& qi : q) line.points.push_back(scene.CupPosition(data.get(), qi));
     line.rgba = colours[k];
     if (line.points.size() >= 2) paths.push_back(line);
-    if (k == 0) pose = q[q.size() / 2];
+    if (!posed && !q.empty()) {
+      pose = q[q.size() / 2];
+      posed = true;
+    }
   }
-  // The arm where it is halfway along A, its geoms' poses up to date.
+  // The arm where it is halfway along the first path, its geoms' poses up to date.
   scene.CupPosition(data.get(), pose);
   mj_forward(scene.model(), data.get());
   OffscreenRenderer renderer(scene.model(), options.camera);

@@ -2,7 +2,7 @@
 // The picture a person is shown for a tabletop query: the MuJoCo scene of the
 // environment rendered offscreen (EGL, offscreen_render.h) with the cup's 3-D
 // paths of trajectories A (blue) and B (magenta) drawn over it, the arm posed
-// halfway along A.
+// halfway along the first (a null trajectory leaves its slot out).
 
 #include <vector>
 

@@ -65,6 +65,7 @@ PreferenceCollector::~PreferenceCollector() {
     page_->Close();  // a round waiting for its answer returns
   }
   queue_.reset();
+  if (pictures_.valid()) pictures_.wait();
   server_.reset();
 }
 
@@ -299,13 +300,18 @@ std::optional<WebAnswer> PreferenceCollector::AskOnPage(const query_t& query) {
     q.num_rounds = num_rounds_;
   }
   q.round = query.header.round;
+  if (pictures_.valid()) pictures_.wait();  // the last round's renderer is done with domain_
+  std::shared_ptr<const Environment> env;
+  Trajectory a, b;
   try {
     if (!domain_ || config != drawn_config_) {
+      domain_.reset();
       domain_ = MakeDomain(SessionConfig::FromJson(nlohmann::json::parse(config)).domain);
       drawn_config_ = config;
     }
-    const auto env = domain_->MakeEnvironment(ToEigen(query.theta));
-    const Trajectory a = FromMessage(query.a), b = FromMessage(query.b);
+    env = domain_->MakeEnvironment(ToEigen(query.theta));
+    a = FromMessage(query.a);
+    b = FromMessage(query.b);
     q.svg_a = domain_->DrawSvg(*env, {&a});
     q.svg_b = domain_->DrawSvg(*env, {nullptr, &b});
     std::lock_guard<std::mutex> lock(mutex_);
@@ -321,7 +327,24 @@ std::optional<WebAnswer> PreferenceCollector::AskOnPage(const query_t& query) {
                             "</text></svg>";
     q.svg_a = q.svg_b = svg;
   }
+  const int round = q.round;
+  q.pictures = env ? WebQuery::Pictures::kPending : WebQuery::Pictures::kNone;
   page_->Show(std::move(q));
+  if (env) {
+    // The rendered pictures (tabletop: MuJoCo) come second, on a thread of
+    // their own: the drawings are on the page meanwhile, and an answer given
+    // before they are ready is published at once.
+    pictures_ = std::async(std::launch::async, [this, env, a, b, round] {
+      std::string png_a, png_b;
+      try {
+        png_a = domain_->DrawPicturePng(*env, {&a});
+        if (!png_a.empty()) png_b = domain_->DrawPicturePng(*env, {nullptr, &b});
+      } catch (const std::exception& e) {
+        spdlog::warn("{}: cannot render round {}: {}", options_.sender, round, e.what());
+      }
+      page_->SetPictures(round, std::move(png_a), std::move(png_b));
+    });
+  }
   while (!stopping_) {
     if (auto answer = page_->WaitForAnswer(query.header.round, std::chrono::milliseconds(200))) {
       return answer;

@@ -15,6 +15,7 @@
 #include <CLI/CLI.hpp>
 
 #include <atomic>
+#include <future>
 #include <cstdio>
 #include <iosfwd>
 #include <memory>
@@ -96,6 +97,7 @@ class PreferenceCollector {
   // Web mode, work queue only: the session's domain, made when first drawn.
   std::unique_ptr<Domain> domain_;
   std::string drawn_config_;  // the config domain_ was made from
+  std::future<void> pictures_;  // rendering the open round's pictures, if any
   std::atomic<bool> stopping_{false};
   int last_round_answered_ = 0;          // the latest round asked (answered or being answered)
   std::optional<preference_t> last_answer_;  // the answer to it, once given

@@ -25,6 +25,7 @@ constexpr const char* kPageHtml = R"html(<!DOCTYPE html>
  figure{flex:1;margin:0;background:#fff;border:2px solid #bbb;border-radius:6px;padding:8px;text-align:center}
  figure h2{margin:4px 0 8px;font-size:1.4em}
  .drawing svg{width:100%;height:auto;max-height:70vh}
+ .picture img{width:100%;height:auto;border-radius:4px}
  button{font-size:1.3em;padding:10px 40px;margin:10px;border-radius:6px;border:1px solid #666;background:#e8f0ff;cursor:pointer}
  button:disabled{background:#ddd;color:#888;cursor:default}
  #message{color:#a00;min-height:1.4em;margin:6px 0}
@@ -39,9 +40,9 @@ constexpr const char* kPageHtml = R"html(<!DOCTYPE html>
  <div id="message" role="alert"></div>
  <section id="query" class="hidden">
   <div class="panels">
-   <figure id="panel-a"><h2>A</h2><div class="drawing" id="drawing-a"></div>
+   <figure id="panel-a"><h2>A</h2><div class="drawing" id="drawing-a"></div><div class="picture" id="picture-a"></div>
     <button id="choose-a" disabled>I prefer A</button></figure>
-   <figure id="panel-b"><h2>B</h2><div class="drawing" id="drawing-b"></div>
+   <figure id="panel-b"><h2>B</h2><div class="drawing" id="drawing-b"></div><div class="picture" id="picture-b"></div>
     <button id="choose-b" disabled>I prefer B</button></figure>
   </div>
   <p style="text-align:center;color:#555">Keys: A or &larr; for A, B or &rarr; for B.</p>
@@ -70,6 +71,8 @@ async function loadRound(s) {
     const [a, b] = await Promise.all([get("a"), get("b")]);
     $("drawing-a").innerHTML = a;
     $("drawing-b").innerHTML = b;
+    $("picture-a").innerHTML = "";
+    $("picture-b").innerHTML = "";
     const rows = (s.features || []).map(f => `<tr><th>${f.name}${f.unit ? " (" + f.unit + ")" : ""}</th><td>${f.a.toPrecision(4)}</td><td>${f.b.toPrecision(4)}</td></tr>`);
     $("features").innerHTML = "<tr><th></th><th>A</th><th>B</th></tr>" + rows.join("");
     $("feature-details").classList.toggle("hidden", rows.length === 0);
@@ -90,6 +93,13 @@ function render(s) {
   $("progress").textContent = s.num_rounds > 0 ? `Round ${s.round} of ${s.num_rounds}` : "";
   if (s.phase === "query") {
     if ((!shown || shown.round !== s.round) && loading !== s.round) loadRound(s);
+    // The rendered pictures come after the drawings, when the domain has them.
+    if (shown && shown.round === s.round && s.pictures === "ready" && !shown.pictures) {
+      shown.pictures = true;
+      for (const o of ["a", "b"]) {
+        $("picture-" + o).innerHTML = `<img alt="rendered view of ${o.toUpperCase()}" src="/api/query/${s.round}/${o}.png">`;
+      }
+    }
   } else if (s.phase === "waiting") {
     show("waiting");
     buttons(false);
@@ -186,6 +196,15 @@ void WebPage::Show(WebQuery q) {
   phase_ = Phase::kQuery;
 }
 
+void WebPage::SetPictures(int round, std::string png_a, std::string png_b) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!query_ || query_->round != round) return;
+  const bool none = png_a.empty() || png_b.empty();
+  query_->pictures = none ? WebQuery::Pictures::kNone : WebQuery::Pictures::kReady;
+  query_->png_a = none ? "" : std::move(png_a);
+  query_->png_b = none ? "" : std::move(png_b);
+}
+
 void WebPage::ShowWaiting() {
   std::lock_guard<std::mutex> lock(mutex_);
   if (phase_ == Phase::kEnded) return;
@@ -244,15 +263,15 @@ HttpReply WebPage::Handle(const std::string& method, const std::string& raw_path
   const std::string prefix = "/api/query/";
   if (path.compare(0, prefix.size(), prefix) == 0) {
     if (!get) return Error(405, "use GET for " + path);
-    // /api/query/K/a.svg or /api/query/K/b.svg
+    // /api/query/K/{a,b}.{svg,png}
     const std::string rest = path.substr(prefix.size());
     const size_t slash = rest.find('/');
     const std::string file = slash == std::string::npos ? "" : rest.substr(slash + 1);
     const auto round = ParseRound(rest.substr(0, slash));
-    if (!round || (file != "a.svg" && file != "b.svg")) {
+    if (!round || (file != "a.svg" && file != "b.svg" && file != "a.png" && file != "b.png")) {
       return Error(404, "no such drawing: " + path);
     }
-    return Svg(*round, file[0]);
+    return Drawing(*round, file[0], file.substr(2) == "png");
   }
   return Error(404, "no such page: " + path);
 }
@@ -269,6 +288,10 @@ HttpReply WebPage::State() const {
                              .count()
                        : 0.0;
   s["message"] = end_message_;
+  s["pictures"] = !query_ ? "none"
+                  : query_->pictures == WebQuery::Pictures::kReady   ? "ready"
+                  : query_->pictures == WebQuery::Pictures::kPending ? "pending"
+                                                                     : "none";
   if (phase_ == Phase::kEnded && !end_seen_) {
     end_seen_ = true;
     cv_.notify_all();
@@ -283,12 +306,18 @@ HttpReply WebPage::State() const {
   return Json(200, s);
 }
 
-HttpReply WebPage::Svg(int round, char option) const {
+HttpReply WebPage::Drawing(int round, char option, bool png) const {
   std::lock_guard<std::mutex> lock(mutex_);
   if (!query_ || query_->round != round || phase_ != Phase::kQuery) {
     return Error(404, "round " + std::to_string(round) + " is not open");
   }
-  return {200, "image/svg+xml", option == 'a' ? query_->svg_a : query_->svg_b};
+  if (!png) return {200, "image/svg+xml", option == 'a' ? query_->svg_a : query_->svg_b};
+  if (query_->pictures != WebQuery::Pictures::kReady) {
+    return Error(404, query_->pictures == WebQuery::Pictures::kPending
+                          ? "the picture of round " + std::to_string(round) + " is being rendered"
+                          : "this domain has no rendered pictures");
+  }
+  return {200, "image/png", option == 'a' ? query_->png_a : query_->png_b};
 }
 
 HttpReply WebPage::TakeAnswer(const std::string& body) {

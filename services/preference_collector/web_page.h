@@ -8,6 +8,7 @@
 //   GET  /                     the page (HTML with its script)
 //   GET  /api/state            JSON: phase, round, num_rounds, waited_ms, features, message
 //   GET  /api/query/K/a.svg    the drawing of option A (B: b.svg) of round K, while open
+//   GET  /api/query/K/a.png    its rendered picture, where the domain has one (state: pictures)
 //   POST /api/answer           {"round": K, "choice": "A"|"B", "response_ms": T}
 //
 // Answers are idempotent: the first answer to the open round is taken; the
@@ -29,6 +30,11 @@ struct WebQuery {
   int round = 0;
   int num_rounds = 0;
   std::string svg_a, svg_b;  // the domain's drawings of options A and B
+  // Rendered pictures (PNG), which come later (SetPictures): they take a
+  // renderer, and the drawings are enough to answer.
+  enum class Pictures { kPending, kReady, kNone };
+  Pictures pictures = Pictures::kNone;
+  std::string png_a, png_b;
   struct Feature {
     std::string name, unit;
     double a = 0, b = 0;
@@ -62,6 +68,8 @@ class WebPage {
   void NewSession();
   // Opens a round: the page shows q until it is answered.
   void Show(WebQuery q);
+  // The rendered pictures of round `round` (both "": the domain has none).
+  void SetPictures(int round, std::string png_a, std::string png_b);
   // Between rounds: the page shows that the next question is being prepared.
   void ShowWaiting();
   // The session is over; message is shown on the end page.
@@ -86,7 +94,7 @@ class WebPage {
  private:
   enum class Phase { kWaiting, kQuery, kEnded };
   HttpReply State() const;
-  HttpReply Svg(int round, char option) const;
+  HttpReply Drawing(int round, char option, bool png) const;
   HttpReply TakeAnswer(const std::string& body);
 
   Options options_;

@@ -63,6 +63,29 @@ TEST(WebPageTest, ShowsTheOpenRoundAndTakesItsAnswerOnce) {
   EXPECT_EQ(State(page)["phase"], "waiting");
 }
 
+TEST(WebPageTest, RenderedPicturesFollowTheDrawings) {
+  WebPage page;
+  WebQuery q = Query(3);
+  q.pictures = WebQuery::Pictures::kPending;
+  page.Show(q);
+  EXPECT_EQ(State(page)["pictures"], "pending");
+  const HttpReply pending = page.Handle("GET", "/api/query/3/a.png", "");
+  EXPECT_EQ(pending.status, 404);
+  EXPECT_THAT(pending.body, HasSubstr("being rendered"));
+  page.SetPictures(2, "old", "old");  // another round's: ignored
+  EXPECT_EQ(State(page)["pictures"], "pending");
+  page.SetPictures(3, "PNG-A", "PNG-B");
+  EXPECT_EQ(State(page)["pictures"], "ready");
+  const HttpReply b = page.Handle("GET", "/api/query/3/b.png", "");
+  EXPECT_EQ(b.status, 200);
+  EXPECT_EQ(b.content_type, "image/png");
+  EXPECT_EQ(b.body, "PNG-B");
+  // A domain without pictures: none, and the page does not ask.
+  page.Show(Query(4));
+  EXPECT_EQ(State(page)["pictures"], "none");
+  EXPECT_EQ(page.Handle("GET", "/api/query/4/a.png", "").status, 404);
+}
+
 TEST(WebPageTest, MalformedRequestsGetClearErrors) {
   WebPage page;
   page.Show(Query(1));
