@@ -122,8 +122,8 @@ TEST_F(TransportTest, MalformedBytesAreRejectedWithAReasonAndNeverReachTheHandle
   std::vector<uint8_t> trailing = good;
   trailing.push_back(0);
   transport_.Publish(channels::kBelief, trailing.data(), trailing.size());
-  // num_samples (first field after the header) set to -1: lcm-gen's decoder
-  // throws from vector::resize, which must be caught.
+  // num_samples (first field after the header) set to -1: refused by
+  // CheckEncoding before lcm-gen's decoder sees it (messages.h).
   const size_t header_bytes = static_cast<size_t>(Belief().header.getEncodedSize()) - 8;
   std::vector<uint8_t> negative = good;
   negative[8 + header_bytes] = 0xff;
