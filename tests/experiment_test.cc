@@ -250,6 +250,22 @@ TEST(ExperimentTest, ShortExperimentMakesCsvFiguresAndTableAndResumes) {
   const std::string svg = ReadText(out + ".svg");
   EXPECT_NE(svg.find("<svg"), std::string::npos);
   EXPECT_NE(svg.find("Baselines"), std::string::npos);
+  // The domain and the size in the title; panels whose methods were not run
+  // are left out and named; whole rounds on the x axis; bands within [-1, 1].
+  EXPECT_NE(svg.find("Navigation: reward accuracy"), std::string::npos);
+  EXPECT_NE(svg.find("not run: Ablations, Domain randomisation"), std::string::npos);
+  EXPECT_EQ(svg.find("Ablations'"), std::string::npos);
+  const std::string gp = ReadText(out + ".gp");
+  EXPECT_NE(gp.find("set multiplot layout 1,1"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("set format x '%.0f'"), std::string::npos) << gp;
+  std::istringstream dat(ReadText(out + ".dat"));
+  for (std::string row; std::getline(dat, row);) {
+    double round = 0, mean = 0, low = 0, high = 0;
+    if (std::istringstream(row) >> round >> mean >> low >> high) {
+      EXPECT_GE(low, -1.0) << row;
+      EXPECT_LE(high, 1.0) << row;
+    }
+  }
   const std::string table = ReadText(out + ".md");
   for (const char* method : {"| CRED |", "| RR |", "| MBP |"}) {
     EXPECT_NE(table.find(method), std::string::npos) << table;

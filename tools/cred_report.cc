@@ -8,11 +8,13 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -26,7 +28,7 @@ namespace {
 struct ReportFlags {
   std::string csv;
   std::string out;  // output prefix
-  std::string title = "Navigation";
+  std::string title;  // "": the domain, from the session ids
   int checkpoint = 16;
   bool plot = true;
 };
@@ -73,6 +75,13 @@ struct MethodResults {
   std::map<std::string, int> sessions;  // session id -> rounds seen
 };
 
+// What the CSV says besides the methods' results.
+struct Experiment {
+  std::map<std::string, MethodResults> results;  // by method name
+  std::set<std::string> domains;                 // from the session ids
+  std::set<std::string> users, seeds;
+};
+
 std::vector<std::string> SplitCsvLine(const std::string& line) {
   std::vector<std::string> cells;
   std::stringstream ss(line);
@@ -82,7 +91,7 @@ std::vector<std::string> SplitCsvLine(const std::string& line) {
   return cells;
 }
 
-std::map<std::string, MethodResults> ReadCsv(const std::string& path) {
+Experiment ReadCsv(const std::string& path) {
   std::ifstream in(path);
   CRED_CHECK_ARG(in, "cannot read " << path);
   std::string line;
@@ -95,8 +104,10 @@ std::map<std::string, MethodResults> ReadCsv(const std::string& path) {
   };
   const size_t c_session = column("session_id"), c_method = column("method"),
                c_round = column("round"), c_accuracy = column("accuracy"),
-               c_generation = column("generation_ms");
-  std::map<std::string, MethodResults> results;
+               c_generation = column("generation_ms"), c_user = column("user"),
+               c_seed = column("seed");
+  Experiment experiment;
+  std::map<std::string, MethodResults>& results = experiment.results;
   int line_number = 1;
   while (std::getline(in, line)) {
     ++line_number;
@@ -111,7 +122,13 @@ std::map<std::string, MethodResults> ReadCsv(const std::string& path) {
       const double generation_ms = std::stod(cells[c_generation]);
       CRED_CHECK_ARG(round >= 1 && std::isfinite(accuracy) && std::isfinite(generation_ms),
                      "round < 1 or a non-finite value");
-      MethodResults& m = results[MethodName(ParseMethod(cells[c_method]))];
+      const std::string method = MethodName(ParseMethod(cells[c_method]));
+      MethodResults& m = results[method];
+      // cred-experiment's ids are <domain>-<method>-<user>-s<seed>.
+      const size_t at = cells[c_session].find("-" + method + "-");
+      if (at != std::string::npos) experiment.domains.insert(cells[c_session].substr(0, at));
+      experiment.users.insert(cells[c_user]);
+      experiment.seeds.insert(cells[c_seed]);
       m.accuracy[round].push_back(accuracy);
       m.generation_ms_sum += generation_ms;
       ++m.generation_count;
@@ -123,7 +140,7 @@ std::map<std::string, MethodResults> ReadCsv(const std::string& path) {
     }
   }
   CRED_CHECK_ARG(!results.empty(), path << " has no rows");
-  return results;
+  return experiment;
 }
 
 struct Panel {
@@ -171,9 +188,26 @@ bool GnuplotHasTerminal(const std::string& terminal) {
 // Writes <out>.dat (one gnuplot data block per method: round, mean, low,
 // high) and <out>.gp (the script for both pictures); returns the methods in
 // block order.
-std::vector<std::string> WritePlotFiles(const ReportFlags& flags,
-                                        const std::map<std::string, MethodResults>& results,
+// "lunar-lander" -> "Lunar Lander".
+std::string DomainTitle(const std::set<std::string>& domains) {
+  if (domains.size() != 1) return "CRED";
+  std::string title = *domains.begin();
+  bool word_start = true;
+  for (char& c : title) {
+    if (c == '-' || c == '_') {
+      c = ' ';
+      word_start = true;
+    } else if (word_start) {
+      c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+      word_start = false;
+    }
+  }
+  return title;
+}
+
+std::vector<std::string> WritePlotFiles(const ReportFlags& flags, const Experiment& experiment,
                                         const std::string& png_terminal) {
+  const std::map<std::string, MethodResults>& results = experiment.results;
   std::vector<std::string> order;
   {
     std::ofstream dat(flags.out + ".dat");
@@ -183,8 +217,9 @@ std::vector<std::string> WritePlotFiles(const ReportFlags& flags,
       dat << "# " << method << "\n";
       for (const auto& [round, values] : m.accuracy) {
         const Stat s = Summarise(values);
-        dat << round << ' ' << s.mean << ' ' << s.mean - s.half_width << ' '
-            << s.mean + s.half_width << '\n';
+        // A correlation's band is clipped to what a correlation can be.
+        dat << round << ' ' << s.mean << ' ' << std::max(-1.0, s.mean - s.half_width) << ' '
+            << std::min(1.0, s.mean + s.half_width) << '\n';
       }
       dat << "\n\n";
       order.push_back(method);
@@ -193,13 +228,33 @@ std::vector<std::string> WritePlotFiles(const ReportFlags& flags,
   int max_round = 1;
   for (const auto& [method, m] : results) max_round = std::max(max_round, m.accuracy.rbegin()->first);
   const std::string data = Basename(flags.out) + ".dat";
+  // Only panels with a method besides CRED in the results; the others are
+  // named in the title.
+  const auto has = [&](Method m) { return results.count(MethodName(m)) > 0; };
+  std::vector<const Panel*> panels;
+  std::string left_out;
+  for (const Panel& panel : Panels()) {
+    if (std::any_of(panel.methods.begin() + 1, panel.methods.end(), has)) {
+      panels.push_back(&panel);
+    } else {
+      left_out += (left_out.empty() ? "" : ", ") + panel.title;
+    }
+  }
+  if (panels.empty()) panels.push_back(&Panels().front());  // CRED alone
+  const std::string title = flags.title.empty() ? DomainTitle(experiment.domains) : flags.title;
   std::ostringstream body;
-  body << "set multiplot layout 1," << Panels().size() << " title '" << flags.title
-       << ": reward accuracy, mean and 95 % confidence band across users'\n"
+  body << "set multiplot layout 1," << panels.size() << " title \"" << title
+       << ": reward accuracy, mean and 95 % confidence band across " << experiment.users.size()
+       << (experiment.users.size() == 1 ? " user" : " users") << " x " << experiment.seeds.size()
+       << (experiment.seeds.size() == 1 ? " seed" : " seeds")
+       << (left_out.empty() ? "" : " (not run: " + left_out + ")") << "\"\n"
        << "set xlabel 'round'\nset ylabel 'accuracy (Pearson r)'\nset grid\n"
        << "set xrange [1:" << max_round << "]\nset yrange [*:1]\nset key bottom right\n"
+       // Rounds are whole: ticks on integers only.
+       << "set xtics " << std::max(1, (max_round + 9) / 10) << "\nset format x '%.0f'\n"
        << "set style fill transparent solid 0.2 noborder\n";
-  for (const Panel& panel : Panels()) {
+  for (const Panel* panel_ptr : panels) {
+    const Panel& panel = *panel_ptr;
     body << "set title '" << panel.title << "'\nplot ";
     bool first = true;
     for (Method method : panel.methods) {
@@ -212,8 +267,7 @@ std::vector<std::string> WritePlotFiles(const ReportFlags& flags,
            << Colour(method) << "' title '" << MethodName(method) << "'";
       first = false;
     }
-    // A panel with no method in the results still keeps its place.
-    if (first) body << "NaN notitle";
+    if (first) body << "NaN notitle";  // cannot happen: CRED alone has its panel
     body << "\n";
   }
   body << "unset multiplot\n";
@@ -229,7 +283,8 @@ std::vector<std::string> WritePlotFiles(const ReportFlags& flags,
   return order;
 }
 
-std::string Table(const ReportFlags& flags, const std::map<std::string, MethodResults>& results) {
+std::string Table(const ReportFlags& flags, const Experiment& experiment) {
+  const std::map<std::string, MethodResults>& results = experiment.results;
   auto reached = [](const MethodResults& m, double threshold) {
     for (const auto& [round, values] : m.accuracy) {
       if (Summarise(values).mean >= threshold) return std::to_string(round);
@@ -264,8 +319,8 @@ std::string Table(const ReportFlags& flags, const std::map<std::string, MethodRe
 }
 
 int Run(const ReportFlags& flags) {
-  const auto results = ReadCsv(flags.csv);
-  const std::string table = Table(flags, results);
+  const Experiment experiment = ReadCsv(flags.csv);
+  const std::string table = Table(flags, experiment);
   {
     std::ofstream md(flags.out + ".md");
     CRED_CHECK_ARG(md, "cannot write " << flags.out << ".md");
@@ -275,13 +330,20 @@ int Run(const ReportFlags& flags) {
   if (!flags.plot) return 0;
   // pngcairo draws antialiased lines; Debian's gnuplot-nox may lack it.
   const std::string png = GnuplotHasTerminal("pngcairo") ? "pngcairo" : "png truecolor";
-  WritePlotFiles(flags, results, png);
+  WritePlotFiles(flags, experiment, png);
   const auto slash = flags.out.rfind('/');
   const std::string dir = slash == std::string::npos ? "." : flags.out.substr(0, slash);
   const std::string command =
       "cd '" + dir + "' && gnuplot '" + Basename(flags.out) + ".gp'";
   const int status = std::system(command.c_str());
-  CRED_CHECK_ARG(status == 0, "gnuplot failed (exit status " << status << "): " << command);
+  if (status != 0) {
+    // No half-drawn picture is left for someone to mistake for a result.
+    std::remove((flags.out + ".png").c_str());
+    std::remove((flags.out + ".svg").c_str());
+  }
+  CRED_CHECK_ARG(status == 0, "gnuplot failed (exit status " << status << "): " << command
+                                   << "; no picture written (the script is " << flags.out
+                                   << ".gp)");
   std::fprintf(stderr, "cred-report: %s.png, %s.svg, table %s.md\n", flags.out.c_str(),
                flags.out.c_str(), flags.out.c_str());
   return 0;
@@ -301,7 +363,8 @@ int main(int argc, char** argv) {
                  "Output prefix: writes <out>.png, <out>.svg, <out>.md (table), <out>.dat and "
                  "<out>.gp (gnuplot data and script)")
       ->required();
-  app.add_option("--title", f.title, "Figure title")->capture_default_str();
+  app.add_option("--title", f.title,
+                 "Figure title (default: the domain, from the session ids, e.g. \"Lunar Lander\")");
   app.add_option("--checkpoint", f.checkpoint, "The table's accuracy column at this round")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
