@@ -42,23 +42,23 @@ class Frame {
   double margin_, scale_ = 1.0, width_ = 0.0, height_ = 0.0;
 };
 
-// The stretches of a path it drives more than once (either way), with how
-// often: a route that repeats a street must look different from one that
-// does not. Keys are the stretch's ends rounded to 0.1 m.
-std::map<std::pair<std::pair<long, long>, std::pair<long, long>>, int> Repeats(
-    const std::vector<Eigen::Vector2d>& path) {
-  const auto key = [](const Eigen::Vector2d& p) {
-    return std::make_pair(std::lround(p.x() * 10), std::lround(p.y() * 10));
-  };
-  std::map<std::pair<std::pair<long, long>, std::pair<long, long>>, int> count;
-  for (size_t i = 0; i + 1 < path.size(); ++i) {
-    auto a = key(path[i]), b = key(path[i + 1]);
-    if (a == b) continue;
+// How often a path drives each of its stretches (path[k]..path[k+1], either
+// way): a route that repeats a street must look different from one that
+// does not. Ends are compared rounded to 0.1 m.
+std::vector<int> StretchCounts(const std::vector<Eigen::Vector2d>& path) {
+  using End = std::pair<long, long>;
+  const auto end = [](const Eigen::Vector2d& p) { return End(std::lround(p.x() * 10), std::lround(p.y() * 10)); };
+  std::vector<std::pair<End, End>> stretches;
+  std::map<std::pair<End, End>, int> count;
+  for (size_t k = 0; k + 1 < path.size(); ++k) {
+    auto a = end(path[k]), b = end(path[k + 1]);
     if (b < a) std::swap(a, b);
-    ++count[{a, b}];
+    stretches.emplace_back(a, b);
+    if (a != b) ++count[{a, b}];
   }
-  for (auto it = count.begin(); it != count.end();) it = it->second > 1 ? std::next(it) : count.erase(it);
-  return count;
+  std::vector<int> times;
+  for (const auto& s : stretches) times.push_back(s.first == s.second ? 1 : count[s]);
+  return times;
 }
 
 // A scale bar of a round length, at most a quarter of the picture's width.
@@ -159,21 +159,12 @@ std::string RenderMapSvg(const MapPicture& picture) {
           << "</text>\n";
       // Streets driven more than once: "×n" once in the middle of each run
       // of stretches driven n times (a run driven back and forth is labelled once).
-      const auto repeats = Repeats(t.path);
-      const auto times = [&](size_t k) {
-        auto key = [](const Eigen::Vector2d& p) {
-          return std::make_pair(std::lround(p.x() * 10), std::lround(p.y() * 10));
-        };
-        auto a = key(t.path[k]), b = key(t.path[k + 1]);
-        if (b < a) std::swap(a, b);
-        const auto it = repeats.find({a, b});
-        return it == repeats.end() ? 1 : it->second;
-      };
+      const std::vector<int> times = StretchCounts(t.path);
       std::set<std::pair<long, long>> labelled;
-      for (size_t k = 0; k + 1 < t.path.size();) {
-        const int n = times(k);
+      for (size_t k = 0; k < times.size();) {
+        const int n = times[k];
         size_t end = k + 1;
-        while (end + 1 < t.path.size() && times(end) == n) ++end;
+        while (end < times.size() && times[end] == n) ++end;
         if (n > 1) {
           const Eigen::Vector2d m = px[(k + end) / 2];
           if (labelled.insert({std::lround(m.x() / 8), std::lround(m.y() / 8)}).second) {

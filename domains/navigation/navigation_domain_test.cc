@@ -533,7 +533,7 @@ TEST(NavigationDomain, DrawsBothTrajectoriesWithTheCredit) {
   EXPECT_THAT(only_b.text, Not(HasSubstr("trajectory A")));
 
   // A scale bar; a route that drives a street twice is marked "×2" there.
-  EXPECT_THAT(ParseSvg(d.DrawSvg(*env, {&a})).text, HasSubstr(" m"));
+  EXPECT_THAT(d.DrawSvg(*env, {&a}), HasSubstr("<g id=\"scale-bar\""));
   MapPicture picture;
   picture.streets.push_back({{Eigen::Vector2d(0, 0), Eigen::Vector2d(300, 0)}, "#888888"});
   Trajectory back_and_forth;

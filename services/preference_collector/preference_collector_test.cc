@@ -46,14 +46,17 @@ query_t Query(HeaderStamper& stamper) {
   return q;
 }
 
-TEST(PreferenceCollectorTest, TerminalShowsFeaturesAndPublishesTheTypedAnswer) {
+// A terminal collector reading `input`: announces a session, asks its one
+// query, and returns what the collector published (waiting up to 2 s for
+// it); *answered is its count of answers given.
+std::vector<preference_t> AskAtTerminal(const std::string& input, std::ostringstream* out,
+                                        int64_t* answered) {
   LcmTransport transport("memq://");
-  std::istringstream in("maybe\n  b \n");
-  std::ostringstream out;
+  std::istringstream in(input);
   PreferenceCollector::Options options;
   options.mode = PreferenceCollector::Options::Mode::kTerminal;
   options.in = &in;
-  options.out = &out;
+  options.out = out;
   PreferenceCollector collector(transport, options);
   std::vector<preference_t> heard;
   std::mutex mutex;
@@ -67,12 +70,25 @@ TEST(PreferenceCollectorTest, TerminalShowsFeaturesAndPublishesTheTypedAnswer) {
   transport.Publish(channels::kSessionStart, Start(designer));
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   transport.Publish(channels::kQuery, Query(designer));
-  for (int i = 0; i < 200 && collector.answered() == 0; ++i) {
+  for (int i = 0; i < 200; ++i) {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (!heard.empty()) break;
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // nothing more follows
   transport.Stop();
-  ASSERT_EQ(collector.answered(), 1);
+  *answered = collector.answered();
+  std::lock_guard<std::mutex> lock(mutex);
+  return heard;
+}
+
+TEST(PreferenceCollectorTest, TerminalShowsFeaturesAndPublishesTheTypedAnswer) {
+  std::ostringstream out;
+  int64_t answered = 0;
+  const std::vector<preference_t> heard = AskAtTerminal("maybe\n  b \n", &out, &answered);
+  ASSERT_EQ(answered, 1);
   ASSERT_EQ(heard.size(), 1u);
   EXPECT_EQ(heard[0].answer, preference_t::PREFER_B);
   EXPECT_EQ(heard[0].source, "terminal");
@@ -96,40 +112,14 @@ TEST(PreferenceCollectorTest, TerminalShowsFeaturesAndPublishesTheTypedAnswer) {
 // End of input is a person leaving: the designer is told at once
 // (WITHDRAWN, with the reason) instead of waiting for its deadline.
 TEST(PreferenceCollectorTest, EndOfInputWithdrawsTheAnswer) {
-  LcmTransport transport("memq://");
-  std::istringstream in("");
   std::ostringstream out;
-  PreferenceCollector::Options options;
-  options.mode = PreferenceCollector::Options::Mode::kTerminal;
-  options.in = &in;
-  options.out = &out;
-  PreferenceCollector collector(transport, options);
-  std::vector<preference_t> heard;
-  std::mutex mutex;
-  transport.Subscribe<preference_t>(channels::kPreference,
-                                    [&](const preference_t& p, const RawView&) {
-                                      std::lock_guard<std::mutex> lock(mutex);
-                                      heard.push_back(p);
-                                    });
-  transport.Start();
-  HeaderStamper designer("designer");
-  transport.Publish(channels::kSessionStart, Start(designer));
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  transport.Publish(channels::kQuery, Query(designer));
-  for (int i = 0; i < 200; ++i) {
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      if (!heard.empty()) break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  transport.Stop();
-  std::lock_guard<std::mutex> lock(mutex);
+  int64_t answered = 0;
+  const std::vector<preference_t> heard = AskAtTerminal("", &out, &answered);
   ASSERT_EQ(heard.size(), 1u);
   EXPECT_EQ(heard[0].answer, preference_t::WITHDRAWN);
   EXPECT_EQ(heard[0].reason, "end of input at the terminal");
   EXPECT_EQ(heard[0].header.round, 1);
-  EXPECT_EQ(collector.answered(), 0);
+  EXPECT_EQ(answered, 0);
 }
 
 }  // namespace
