@@ -57,6 +57,20 @@ void BM_PairwiseInformationGain(benchmark::State& state) {
 }
 BENCHMARK(BM_PairwiseInformationGain)->Unit(benchmark::kMicrosecond);
 
+// All 44,850 pairs of 300 trajectories under S = 1000 samples, with rewards
+// spread over a few units (Arg 1: the factorised form) and over thousands
+// (Arg 5000: the banded form); the two should cost about the same.
+void BM_PairwiseInformationGainSpread(benchmark::State& state) {
+  const Eigen::MatrixXd rewards =
+      RewardMatrix(RandomMatrix(1000, 5, 0.4, 2), RandomMatrix(300, 5, 1.0, 3)) *
+      static_cast<double>(state.range(0));
+  for (auto _ : state) {
+    Eigen::MatrixXd pairwise = PairwiseInformationGain(rewards);
+    benchmark::DoNotOptimize(pairwise.data());
+  }
+}
+BENCHMARK(BM_PairwiseInformationGainSpread)->Arg(1)->Arg(5000)->Unit(benchmark::kMillisecond);
+
 // The designer's whole scoring step: reward matrix, all pairs, best pair.
 void BM_ScoreCounterfactualPairs(benchmark::State& state) {
   const Eigen::MatrixXd samples = RandomMatrix(1000, 5, 0.4, 4);

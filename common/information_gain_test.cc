@@ -151,6 +151,46 @@ TEST(PairwiseInformationGainTest, EqualsPairByPairForWidelySpreadRewards) {
   }
 }
 
+// Spreads far beyond the factorised form's range (rewards thousands apart):
+// the banded form must give the margin form's values (InformationGain, one
+// exp and log per entry, exact in the tails) pair by pair.
+TEST(PairwiseInformationGainTest, EqualsMarginFormForAnyRewardSpread) {
+  for (double scale : {150.0, 2000.0, 1e5, 1e12}) {
+    for (double beta : {0.5, 1.0, 3.0}) {
+      Eigen::MatrixXd rewards = RandomMatrix(600, 12, scale, 11);
+      // Near-ties inside the spread: the informative pairs sit in one band.
+      rewards.col(3) = rewards.col(2) + RandomMatrix(600, 1, 0.7, 12);
+      rewards.col(5) = rewards.col(4).array() + 90.0;  // one band apart or two
+      const Eigen::MatrixXd pairwise = PairwiseInformationGain(rewards, beta);
+      for (int a = 0; a < 12; ++a) {
+        for (int b = a + 1; b < 12; ++b) {
+          const double expected = InformationGain(rewards.col(a), rewards.col(b), beta);
+          // Rewards of 1e5 carry ~1e−11 of rounding into every margin.
+          EXPECT_NEAR(pairwise(a, b), expected, scale > 1e4 ? 1e-10 : 1e-12)
+              << "scale " << scale << " beta " << beta << " pair " << a << "," << b;
+        }
+      }
+      EXPECT_GT(pairwise(2, 3), 0.01) << "scale " << scale;
+    }
+  }
+}
+
+// One sample whose rewards spread widely switches the whole matrix to the
+// banded form; samples with ordinary spreads must score as before.
+TEST(PairwiseInformationGainTest, OneWideSampleDoesNotChangeTheOthers) {
+  Eigen::MatrixXd rewards = RandomMatrix(500, 8, 1.0, 21);
+  const Eigen::MatrixXd ordinary = PairwiseInformationGain(rewards.topRows(499));
+  rewards.row(499) = RandomMatrix(1, 8, 5000.0, 22);
+  const Eigen::MatrixXd mixed = PairwiseInformationGain(rewards);
+  for (int a = 0; a < 8; ++a) {
+    for (int b = a + 1; b < 8; ++b) {
+      EXPECT_NEAR(mixed(a, b), InformationGain(rewards.col(a), rewards.col(b)), 1e-13);
+      // The wide sample answers with certainty, so it moves the value a little.
+      EXPECT_NEAR(mixed(a, b), ordinary(a, b), 0.01);
+    }
+  }
+}
+
 TEST(MostInformativePairTest, PicksTheLargestWithLowestPairOnTies) {
   Eigen::MatrixXd pairwise = Eigen::MatrixXd::Zero(4, 4);
   auto set = [&](int a, int b, double v) { pairwise(a, b) = pairwise(b, a) = v; };
