@@ -3,8 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <random>
+#include <vector>
 
 #include "common/check.h"
+#include "common/domain.h"
+#include "common/seed.h"
 
 namespace cred {
 namespace {
@@ -83,6 +87,58 @@ double RewardAccuracy::Evaluate(const Eigen::VectorXd& w_true,
                                             << ", the grid " << dim());
   CRED_CHECK_ARG(w_true.allFinite() && w_est.allFinite(), "weights are not finite");
   return PearsonCorrelation(grid_ * w_true, grid_ * w_est);
+}
+
+TrajectoryAccuracy::TrajectoryAccuracy(const Domain& domain, Options options) {
+  CRED_CHECK_ARG(options.environments >= 1,
+                 "environments must be >= 1, got " << options.environments);
+  CRED_CHECK_ARG(options.plans >= 0 && options.rollouts >= 0,
+                 "plans and rollouts must be >= 0, got " << options.plans << " and "
+                                                         << options.rollouts);
+  CRED_CHECK_ARG(options.plans + options.rollouts >= 1, "no trajectories to score");
+  const ParameterSpace& space = domain.parameter_space();
+  const int d = domain.feature_dim();
+  std::mt19937_64 rng(options.seed);
+  std::normal_distribution<double> normal;
+  std::vector<Eigen::VectorXd> rows;
+  for (int e = 0; e < options.environments; ++e) {
+    Eigen::VectorXd theta = domain.default_theta();
+    if (e > 0) {
+      for (int i = 0; i < space.dim(); ++i) {
+        const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;
+        theta[i] = space.lower[i] + u * (space.upper[i] - space.lower[i]);
+      }
+    }
+    const auto env = domain.MakeEnvironment(theta);
+    for (int k = 0; k < options.plans; ++k) {
+      Eigen::VectorXd w = Eigen::VectorXd::NullaryExpr(d, [&] { return normal(rng); });
+      rows.push_back(domain.Plan(*env, w / w.norm()).features);
+    }
+    for (const Trajectory& t :
+         domain.RandomRollouts(*env, options.rollouts, DeriveSeed(options.seed, e))) {
+      rows.push_back(t.features);
+    }
+  }
+  features_.resize(static_cast<Eigen::Index>(rows.size()), d);
+  for (size_t i = 0; i < rows.size(); ++i) {
+    CRED_CHECK_ARG(rows[i].size() == d && rows[i].allFinite(),
+                   "trajectory " << i << " of domain '" << domain.name()
+                                 << "' has no finite features of dimension " << d);
+    features_.row(static_cast<Eigen::Index>(i)) = rows[i].transpose();
+  }
+}
+
+TrajectoryAccuracy::TrajectoryAccuracy(const Domain& domain)
+    : TrajectoryAccuracy(domain, Options()) {}
+
+double TrajectoryAccuracy::Evaluate(const Eigen::VectorXd& w_true,
+                                    const Eigen::VectorXd& w_est) const {
+  const Eigen::Index d = features_.cols();
+  CRED_CHECK_ARG(w_true.size() == d && w_est.size() == d,
+                 "weights have dimensions " << w_true.size() << " and " << w_est.size()
+                                            << ", the trajectories' features " << d);
+  CRED_CHECK_ARG(w_true.allFinite() && w_est.allFinite(), "weights are not finite");
+  return PearsonCorrelation(features_ * w_true, features_ * w_est);
 }
 
 }  // namespace cred

@@ -4,8 +4,11 @@
 // vectors φ spanning the domain's per-feature ranges. ŵ is the belief mean.
 
 #include <Eigen/Core>
+#include <cstdint>
 
 namespace cred {
+
+class Domain;
 
 // Pearson correlation of two samples of equal size ≥ 2; 0 when either is
 // constant (the correlation is undefined there, and a constant estimate —
@@ -46,6 +49,38 @@ class RewardAccuracy {
  private:
   int points_per_dim_ = 0;
   Eigen::MatrixXd grid_;
+};
+
+// The second accuracy: the Pearson r of w_trueᵀΦ and ŵᵀΦ over the features
+// of real trajectories of the domain — a fixed, seeded set of plans and random
+// rollouts across environments. On a product grid the paper's r is
+// cos(w_true∘range, ŵ∘range) whatever the domain; this one says how well the
+// routes, landings or arm motions the domain really produces are ranked, and
+// can disagree with the grid's in sign when r is middling.
+class TrajectoryAccuracy {
+ public:
+  struct Options {
+    int environments = 6;  // the default θ and environments − 1 uniform random θ
+    int plans = 4;         // per environment, plans for uniform random unit w
+    int rollouts = 4;      // and random rollouts
+    uint64_t seed = 11;
+  };
+
+  // Plans and rolls out in `domain` (that is the set-up's cost: a few dozen
+  // plans). Throws InvalidArgument on counts < 0, environments < 1, no
+  // trajectories at all, or non-finite features.
+  TrajectoryAccuracy(const Domain& domain, Options options);
+  explicit TrajectoryAccuracy(const Domain& domain);
+
+  // r(w_trueᵀΦ, w_estᵀΦ) over the trajectories, in [−1, 1]; 0 when either is
+  // constant on them. Throws on wrong dimensions or NaN.
+  double Evaluate(const Eigen::VectorXd& w_true, const Eigen::VectorXd& w_est) const;
+
+  // One row of features per trajectory.
+  const Eigen::MatrixXd& features() const { return features_; }
+
+ private:
+  Eigen::MatrixXd features_;
 };
 
 }  // namespace cred

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <iterator>
 #include <numeric>
 #include <random>
 #include <stdexcept>
@@ -28,6 +29,13 @@ Eigen::VectorXd UniformTheta(const ParameterSpace& space, std::mt19937_64& rng) 
   return theta;
 }
 
+// Features equal to within rounding (relative to their size) make the same
+// candidate twice: a pair of them asks nothing.
+bool SameFeatures(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  const double size = std::max({1.0, a.cwiseAbs().maxCoeff(), b.cwiseAbs().maxCoeff()});
+  return (a - b).cwiseAbs().maxCoeff() <= 1e-9 * size;
+}
+
 }  // namespace
 
 QueryGenerator::QueryGenerator(const Domain& domain, PlanningBackend& backend, Options options)
@@ -44,6 +52,8 @@ QueryGenerator::QueryGenerator(const Domain& domain, PlanningBackend& backend, O
                  "epsilon must be in [0, 1], got " << options_.epsilon);
   CRED_CHECK_ARG(std::isfinite(options_.beta) && options_.beta > 0.0,
                  "beta must be finite and > 0, got " << options_.beta);
+  CRED_CHECK_ARG(std::isfinite(options_.min_info_gain) && options_.min_info_gain >= 0.0,
+                 "min_info_gain must be finite and >= 0, got " << options_.min_info_gain);
   const long budget = static_cast<long>(options_.environment_evaluations) *
                       options_.num_diverse_weights;
   CRED_CHECK_ARG(budget <= kMaxRolloutsPerJob,
@@ -53,11 +63,17 @@ QueryGenerator::QueryGenerator(const Domain& domain, PlanningBackend& backend, O
 QueryGenerator::Scored QueryGenerator::BestPair(const std::vector<Trajectory>& candidates,
                                                 const Belief& belief,
                                                 bool allow_unfinished) const {
+  // One representative (the first) of each set of candidates with equal features.
   std::vector<int> usable;
   for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
-    if (allow_unfinished || candidates[i].reached_goal) usable.push_back(i);
+    if (!allow_unfinished && !candidates[i].reached_goal) continue;
+    const bool seen = std::any_of(usable.begin(), usable.end(), [&](int j) {
+      return SameFeatures(candidates[i].features, candidates[j].features);
+    });
+    if (!seen) usable.push_back(i);
   }
   Scored best;
+  best.distinct = static_cast<int>(usable.size());
   if (usable.size() < 2) return best;
   Eigen::MatrixXd features(usable.size(), domain_.feature_dim());
   for (size_t k = 0; k < usable.size(); ++k) {
@@ -126,13 +142,14 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
 
   // Counterfactual weights: N belief samples, of which the M most diverse.
   Eigen::MatrixXd weights;
+  Eigen::MatrixXd drawn;
   if (trajectories == TrajectoryStrategy::kCounterfactual) {
     const int s = static_cast<int>(belief.samples.rows());
     std::vector<int> order(s);
     std::iota(order.begin(), order.end(), 0);
     std::shuffle(order.begin(), order.end(), rng);
     order.resize(std::min(s, options_.num_candidate_weights));
-    Eigen::MatrixXd drawn(order.size(), d);
+    drawn.resize(order.size(), d);
     for (size_t i = 0; i < order.size(); ++i) drawn.row(i) = belief.samples.row(order[i]);
     const std::vector<int> diverse = SelectDiverseWeights(drawn, m, belief.mean);
     weights.resize(diverse.size(), d);
@@ -148,15 +165,22 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
   // A pair that misses the goal is scored only where the environment has no
   // two candidates that reach it (e.g. ε-greedy landings that crash), and is
   // the query only when no environment of the round has such a pair.
-  auto consider = [&](const Eigen::VectorXd& theta, const std::vector<Trajectory>& candidates) {
+  // Where counterfactual plans are widened if they collapse: the query's
+  // environment, or the first one when no environment had a pair at all.
+  Eigen::VectorXd widen_theta;
+  std::vector<Trajectory> widen_pool;
+  auto consider = [&](const Eigen::VectorXd& theta, const std::vector<Trajectory>& candidates,
+                      bool widened = false) {
     Scored scored = BestPair(candidates, belief, allow_unfinished);
     bool finished = true;
     if (scored.a < 0 && !allow_unfinished) {
       scored = BestPair(candidates, belief, /*allow_unfinished=*/true);
       finished = false;
     }
-    ++query.environments_evaluated;
-    query.trajectories_generated += static_cast<int>(candidates.size());
+    if (!widened) {
+      ++query.environments_evaluated;
+      query.trajectories_generated += static_cast<int>(candidates.size());
+    }
     const bool better = finished != best_finished ? finished : scored.info_gain > best;
     if (scored.a >= 0 && (best < 0.0 || better)) {
       best = scored.info_gain;
@@ -164,6 +188,13 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
       query.theta = theta;
       query.a = candidates[scored.a];
       query.b = candidates[scored.b];
+      query.distinct_candidates = scored.distinct;
+    }
+    if (trajectories == TrajectoryStrategy::kCounterfactual &&
+        (widen_theta.size() == 0 ||
+         (query.theta.size() == theta.size() && query.theta == theta))) {
+      widen_theta = theta;
+      widen_pool = candidates;
     }
     return std::max(0.0, scored.info_gain);
   };
@@ -226,9 +257,42 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
       break;
     }
   }
+  if (trajectories == TrajectoryStrategy::kCounterfactual && best < options_.min_info_gain &&
+      widen_theta.size() > 0) {
+    // The M plans were too alike: plan for more weights in that environment.
+    const std::vector<int> more = SelectDiverseWeights(
+        drawn, std::min(static_cast<int>(drawn.rows()), 2 * m), belief.mean);
+    std::normal_distribution<double> normal;
+    constexpr double kSigma[] = {0.1, 0.3, 1.0};
+    for (int step = 0; step < 4 && best < options_.min_info_gain; ++step) {
+      Eigen::MatrixXd extra;
+      if (step == 0) {
+        if (static_cast<int>(more.size()) <= m) continue;
+        extra.resize(static_cast<Eigen::Index>(more.size()) - m, d);
+        for (Eigen::Index i = 0; i < extra.rows(); ++i) extra.row(i) = drawn.row(more[m + i]);
+      } else {
+        extra = weights;
+        for (Eigen::Index i = 0; i < extra.rows(); ++i) {
+          const double norm = extra.row(i).norm();
+          if (norm > 0.0) extra.row(i) /= norm;
+          for (int j = 0; j < d; ++j) extra(i, j) += kSigma[step - 1] * normal(rng);
+        }
+      }
+      std::vector<Trajectory> planned =
+          Candidates({widen_theta}, extra, belief,
+                     DeriveSeed(round_seed, 5000 + static_cast<uint64_t>(step)),
+                     &query.planning_ms)[0];
+      query.widening_weights += static_cast<int>(extra.rows());
+      query.trajectories_generated += static_cast<int>(planned.size());
+      widen_pool.insert(widen_pool.end(), std::make_move_iterator(planned.begin()),
+                        std::make_move_iterator(planned.end()));
+      consider(widen_theta, widen_pool, /*widened=*/true);
+    }
+  }
   if (best < 0.0) {
     throw std::runtime_error(MethodName(method) + " round " + std::to_string(round) +
-                             ": no environment gave two candidate trajectories on domain '" +
+                             ": no environment gave two candidate trajectories with "
+                             "different features on domain '" +
                              domain_.name() + "'");
   }
   query.info_gain = best;

@@ -30,6 +30,12 @@ struct Query {
   double info_gain = 0.0;          // bits, under the belief the query was made for
   int environments_evaluated = 0;  // environments θ whose candidates were scored
   int trajectories_generated = 0;  // candidate trajectories scored this round
+  // Candidates of the query's environment with distinct features (the pair
+  // came from these; trajectories with equal features count once).
+  int distinct_candidates = 0;
+  // Counterfactual weights added because the M plans were too alike to give
+  // an informative pair (0 when they were not; see Options::min_info_gain).
+  int widening_weights = 0;
   double generation_ms = 0.0;      // wall time of Generate()
   double planning_ms = 0.0;        // of which spent waiting for the planning backend
 };
@@ -48,6 +54,13 @@ class QueryGenerator {
     int environment_evaluations = 30;
     double epsilon = 0.25;  // MBP's ε-greedy exploration
     double beta = 1.0;      // the likelihood's β used to score information gain
+    // Counterfactual methods (CRED, CR): when no pair of the round reaches
+    // this many bits (the M plans coincide, as they do once the belief is
+    // concentrated), plan in the best environment for more weights, in up to
+    // 4 steps of M: the next most diverse belief samples, then belief samples
+    // pushed apart by noise of σ = 0.1, 0.3 and 1 (a widened belief), until a
+    // pair does. The pair is still scored under the belief itself.
+    double min_info_gain = 1e-3;
     uint64_t seed = 0;
     BayesianOptimizer::Options bayesian_optimization;  // seed overridden per round
   };
@@ -58,8 +71,10 @@ class QueryGenerator {
   // The query for `round` (1-based) given the current belief. Deterministic
   // for (options.seed, round, belief). Throws InvalidArgument on a belief of
   // the wrong dimension, std::runtime_error when no environment yields two
-  // candidate trajectories. Pairs whose trajectories both reach the goal are
-  // preferred; others are asked only when no environment has such a pair.
+  // candidate trajectories with different features. No method asks a pair
+  // whose features are equal (it could teach nothing). Pairs whose
+  // trajectories both reach the goal are preferred; others are asked only
+  // when no environment has such a pair.
   Query Generate(const Belief& belief, int round);
 
   const Options& options() const { return options_; }
@@ -68,9 +83,11 @@ class QueryGenerator {
   struct Scored {
     double info_gain = -1.0;
     int a = -1, b = -1;
+    int distinct = 0;  // usable candidates with distinct features
   };
-  // Scores every pair of `candidates` under the belief; pairs of trajectories
-  // that missed the goal are excluded unless `allow_unfinished`.
+  // Scores every pair of `candidates` with different features under the
+  // belief; trajectories that missed the goal are excluded unless
+  // `allow_unfinished`.
   Scored BestPair(const std::vector<Trajectory>& candidates, const Belief& belief,
                   bool allow_unfinished) const;
   // Candidate trajectories for each θ, through the backend.

@@ -39,7 +39,8 @@ SessionRunner::SessionRunner(const Domain& domain, PlanningBackend& backend, Ses
     : domain_(domain),
       backend_(backend),
       config_(std::move(config)),
-      accuracy_(MakeAccuracy(domain)) {
+      accuracy_(MakeAccuracy(domain)),
+      trajectory_accuracy_(domain) {
   config_.Validate();
   CRED_CHECK_ARG(config_.user.kind == UserConfig::Kind::kSimulated,
                  "session '" << config_.session_id << "': a session runner needs a simulated user");
@@ -105,6 +106,8 @@ std::vector<RoundRecord> SessionRunner::Run(
     r.answer = AnswerSign(answer);
     r.belief_mean = belief.mean;
     r.accuracy = accuracy_.Evaluate(config_.user.w, belief.mean);
+    r.trajectory_accuracy = trajectory_accuracy_.Evaluate(config_.user.w, belief.mean);
+    r.distinct_candidates = query.distinct_candidates;
     r.wall_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     r.generation_ms = query.generation_ms;

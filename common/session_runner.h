@@ -50,6 +50,7 @@ class SessionRunner {
   PlanningBackend& backend_;
   SessionConfig config_;
   RewardAccuracy accuracy_;
+  TrajectoryAccuracy trajectory_accuracy_;
 };
 
 }  // namespace cred

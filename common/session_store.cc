@@ -181,6 +181,8 @@ CREATE TABLE IF NOT EXISTS rounds (
   utime INTEGER NOT NULL,
   response_ms REAL,
   answer_source TEXT,
+  trajectory_accuracy REAL,
+  distinct_candidates INTEGER,
   PRIMARY KEY (session_id, round)
 );
 CREATE TABLE IF NOT EXISTS messages (
@@ -198,13 +200,13 @@ CREATE INDEX IF NOT EXISTS messages_by_digest ON messages (session_id, digest);
 constexpr const char* kRoundColumns =
     "session_id, round, method, theta, features_a, features_b, trajectory_a, trajectory_b, "
     "info_gain, answer, belief_mean, accuracy, wall_ms, generation_ms, environments_evaluated, "
-    "response_ms, answer_source, utime";
+    "response_ms, answer_source, trajectory_accuracy, distinct_candidates, utime";
 // Names of kRoundColumns, for conflict messages.
 const char* const kRoundColumnNames[] = {
     "session_id", "round",       "method",   "theta",   "features_a",    "features_b",
     "trajectory_a", "trajectory_b", "info_gain", "answer", "belief_mean", "accuracy",
     "wall_ms",    "generation_ms", "environments_evaluated", "response_ms", "answer_source",
-    "utime"};
+    "trajectory_accuracy", "distinct_candidates", "utime"};
 
 constexpr const char* kSessionColumns =
     "id, placeholder, domain, method, seed, config, feature_names, theta_dim, num_rounds, "
@@ -289,6 +291,8 @@ std::vector<Value> RoundValues(const RoundRecord& r) {
           int64_t{r.environments_evaluated},
           r.response_ms ? Value(*r.response_ms) : Value(std::monostate()),
           r.answer_source.empty() ? Value(std::monostate()) : Value(r.answer_source),
+          r.trajectory_accuracy ? Value(*r.trajectory_accuracy) : Value(std::monostate()),
+          r.distinct_candidates ? Value(int64_t{*r.distinct_candidates}) : Value(std::monostate()),
           r.utime};
 }
 
@@ -310,7 +314,9 @@ RoundRecord RoundFromRow(const Statement& s) {
   r.environments_evaluated = static_cast<int>(s.Int(14));
   if (!s.IsNull(15)) r.response_ms = s.Real(15);
   if (!s.IsNull(16)) r.answer_source = s.Text(16);
-  r.utime = s.Int(17);
+  if (!s.IsNull(17)) r.trajectory_accuracy = s.Real(17);
+  if (!s.IsNull(18)) r.distinct_candidates = static_cast<int>(s.Int(18));
+  r.utime = s.Int(19);
   return r;
 }
 
@@ -448,6 +454,15 @@ void ValidateRound(const RoundRecord& r) {
   CheckFiniteNonNegative(r.generation_ms, what + " generation_ms");
   CRED_CHECK_ARG(r.environments_evaluated >= 0, what << ": negative environments_evaluated");
   if (r.response_ms) CheckFiniteNonNegative(*r.response_ms, what + " response_ms");
+  if (r.trajectory_accuracy) {
+    CRED_CHECK_ARG(std::isfinite(*r.trajectory_accuracy) &&
+                       std::abs(*r.trajectory_accuracy) <= 1.0 + 1e-9,
+                   what << ": trajectory accuracy " << *r.trajectory_accuracy
+                        << " is outside [-1, 1]");
+  }
+  if (r.distinct_candidates) {
+    CRED_CHECK_ARG(*r.distinct_candidates >= 0, what << ": negative distinct_candidates");
+  }
   CRED_CHECK_ARG(r.answer_source.size() <= 64, what << ": answer_source longer than 64 bytes");
   CRED_CHECK_ARG(r.utime >= 0, what << ": negative utime");
 }
@@ -516,6 +531,34 @@ void MigrateFromVersion2(sqlite3* db, const std::string& path) {
     Exec(db, path, "ALTER TABLE rounds ADD COLUMN answer_source TEXT");
   }
   Exec(db, path, "UPDATE schema_version SET version = 3");
+  transaction.Commit();
+}
+
+// Version 4 adds the trajectory accuracy and the count of distinct candidates
+// to rounds; rounds stored before have neither (NULL).
+void MigrateFromVersion3(sqlite3* db, const std::string& path) {
+  {
+    Statement table(db, path,
+                    "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = "
+                    "'schema_version'");
+    if (!table.Step() || table.Int(0) == 0) return;  // a new database
+  }
+  {
+    Statement version(db, path, "SELECT version FROM schema_version");
+    if (!version.Step() || version.Int(0) != 3) return;
+  }
+  bool has_rounds = false;
+  {
+    Statement table(db, path,
+                    "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'rounds'");
+    has_rounds = table.Step() && table.Int(0) > 0;
+  }
+  Transaction transaction(db, path);
+  if (has_rounds) {
+    Exec(db, path, "ALTER TABLE rounds ADD COLUMN trajectory_accuracy REAL");
+    Exec(db, path, "ALTER TABLE rounds ADD COLUMN distinct_candidates INTEGER");
+  }
+  Exec(db, path, "UPDATE schema_version SET version = 4");
   transaction.Commit();
 }
 
@@ -592,6 +635,7 @@ SessionStore SessionStore::Open(const std::string& path, Options options) {
     Exec(db, store.path_, "PRAGMA synchronous=FULL");
     MigrateFromVersion1(db, store.path_);
     MigrateFromVersion2(db, store.path_);
+    MigrateFromVersion3(db, store.path_);
     Exec(db, store.path_, "PRAGMA foreign_keys=ON");
     Transaction transaction(db, store.path_);
     Exec(db, store.path_, (std::string(kSchemaHead) + kSessionsColumns + kSchemaTail).c_str());
@@ -744,7 +788,7 @@ SessionStore::CommitSummary SessionStore::CommitRound(const RoundRecord& round,
   } else {
     Statement insert(db_, path_,
                      (std::string("INSERT INTO rounds (") + kRoundColumns +
-                      ") VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)")
+                      ") VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)")
                          .c_str());
     insert.BindAll(values).Step();
     summary.round_inserted = true;

@@ -26,7 +26,8 @@
 //   rounds(session_id, round, method, theta JSON, features_a JSON,
 //          features_b JSON, trajectory_a JSON, trajectory_b JSON, info_gain,
 //          answer, belief_mean JSON, accuracy|NULL, wall_ms, generation_ms,
-//          environments_evaluated, utime, PK(session_id, round))
+//          environments_evaluated, utime, response_ms|NULL, answer_source|NULL,
+//          trajectory_accuracy|NULL, distinct_candidates|NULL, PK(session_id, round))
 //          trajectory_* = {"path": [[x, y], ...], "states": [...],
 //                          "reached_goal": bool, "note": "..."}
 //   messages(id PK, session_id|NULL, round|NULL, channel, utime, digest, bytes)
@@ -99,6 +100,13 @@ struct RoundRecord {
   int answer = 1;         // +1: A preferred, -1: B preferred
   Eigen::VectorXd belief_mean;     // after the answer
   std::optional<double> accuracy;  // Pearson r, when the ground truth is known
+  // Pearson r of the true and estimated rewards over real trajectories of the
+  // domain (common/accuracy.h TrajectoryAccuracy); unknown where accuracy is,
+  // and in rounds stored by schema version 3 or earlier.
+  std::optional<double> trajectory_accuracy;
+  // Candidates with distinct features in the query's environment (Query::
+  // distinct_candidates); unknown in rounds stored by version 3 or earlier.
+  std::optional<int> distinct_candidates;
   double wall_ms = 0;
   double generation_ms = 0;
   int environments_evaluated = 0;
@@ -121,7 +129,7 @@ struct RawMessage {
 class SessionStore {
  public:
   // Version 1 files are migrated on open.
-  static constexpr int kSchemaVersion = 3;
+  static constexpr int kSchemaVersion = 4;
 
   struct Options {
     // How long a write waits for another connection's transaction.

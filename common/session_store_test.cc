@@ -180,7 +180,7 @@ TEST_F(SessionStoreTest, VersionOneFilesAreMigratedOnOpen) {
     sqlite3_close(db);
   }
   SessionStore store = SessionStore::Open(Path());
-  EXPECT_EQ(QueryText(Path(), "SELECT version FROM schema_version"), "3");
+  EXPECT_EQ(QueryText(Path(), "SELECT version FROM schema_version"), "4");
   const auto old = store.LoadSession("old");
   ASSERT_TRUE(old.has_value());
   EXPECT_EQ(old->feature_names, (std::vector<std::string>{"a", "b"}));
@@ -201,6 +201,8 @@ TEST_F(SessionStoreTest, VersionTwoFilesGainResponseTimesOnOpen) {
     sqlite3* db = nullptr;
     ASSERT_EQ(sqlite3_open(Path().c_str(), &db), SQLITE_OK);
     const char* to_v2 = R"sql(
+      ALTER TABLE rounds DROP COLUMN trajectory_accuracy;
+      ALTER TABLE rounds DROP COLUMN distinct_candidates;
       ALTER TABLE rounds DROP COLUMN response_ms;
       ALTER TABLE rounds DROP COLUMN answer_source;
       UPDATE schema_version SET version = 2;)sql";
@@ -209,7 +211,7 @@ TEST_F(SessionStoreTest, VersionTwoFilesGainResponseTimesOnOpen) {
     sqlite3_close(db);
   }
   SessionStore store = SessionStore::Open(Path());
-  EXPECT_EQ(QueryText(Path(), "SELECT version FROM schema_version"), "3");
+  EXPECT_EQ(QueryText(Path(), "SELECT version FROM schema_version"), "4");
   RoundRecord answered = Round(1);
   answered.response_ms = 1234.5;
   answered.answer_source = "web";
@@ -221,6 +223,44 @@ TEST_F(SessionStoreTest, VersionTwoFilesGainResponseTimesOnOpen) {
   ASSERT_TRUE(rounds[1].response_ms.has_value());
   EXPECT_DOUBLE_EQ(*rounds[1].response_ms, 1234.5);
   EXPECT_EQ(rounds[1].answer_source, "web");
+  EXPECT_EQ(store.CheckIntegrity(), "ok");
+}
+
+// Version 3 rounds have no trajectory accuracy or distinct-candidate count:
+// they migrate with neither, and new rounds store both.
+TEST_F(SessionStoreTest, VersionThreeFilesGainTrajectoryAccuracyOnOpen) {
+  {
+    SessionStore store = SessionStore::Open(Path());
+    store.UpsertSession(Session());
+    store.CommitRound(Round(0), {});
+  }
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(Path().c_str(), &db), SQLITE_OK);
+    const char* to_v3 = R"sql(
+      ALTER TABLE rounds DROP COLUMN trajectory_accuracy;
+      ALTER TABLE rounds DROP COLUMN distinct_candidates;
+      UPDATE schema_version SET version = 3;)sql";
+    char* error = nullptr;
+    ASSERT_EQ(sqlite3_exec(db, to_v3, nullptr, nullptr, &error), SQLITE_OK) << error;
+    sqlite3_close(db);
+  }
+  SessionStore store = SessionStore::Open(Path());
+  EXPECT_EQ(QueryText(Path(), "SELECT version FROM schema_version"), "4");
+  RoundRecord scored = Round(1);
+  scored.trajectory_accuracy = -0.25;
+  scored.distinct_candidates = 7;
+  store.CommitRound(scored, {});
+  const auto rounds = store.LoadRounds("s1");
+  ASSERT_EQ(rounds.size(), 2u);
+  EXPECT_FALSE(rounds[0].trajectory_accuracy.has_value());
+  EXPECT_FALSE(rounds[0].distinct_candidates.has_value());
+  ASSERT_TRUE(rounds[1].trajectory_accuracy.has_value());
+  EXPECT_DOUBLE_EQ(*rounds[1].trajectory_accuracy, -0.25);
+  EXPECT_EQ(rounds[1].distinct_candidates, 7);
+  scored.trajectory_accuracy = 2.0;
+  scored.round = 2;
+  EXPECT_THROW(store.CommitRound(scored, {}), InvalidArgument);
   EXPECT_EQ(store.CheckIntegrity(), "ok");
 }
 

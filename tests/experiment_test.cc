@@ -121,6 +121,8 @@ TEST(ExperimentTest, SessionRunnerAgreesWithThePipeline) {
       EXPECT_EQ(runner[i].answer, pipeline[i].answer);
       EXPECT_EQ(runner[i].belief_mean, pipeline[i].belief_mean);
       EXPECT_EQ(runner[i].accuracy, pipeline[i].accuracy);
+      EXPECT_EQ(runner[i].trajectory_accuracy, pipeline[i].trajectory_accuracy);
+      EXPECT_EQ(runner[i].distinct_candidates, pipeline[i].query.distinct_candidates);
     }
   }
 }
@@ -146,6 +148,13 @@ TEST(ExperimentTest, EveryMethodProducesValidQueriesOnNavigation) {
       ASSERT_TRUE(r.accuracy.has_value());
       EXPECT_GE(*r.accuracy, -1.0);
       EXPECT_LE(*r.accuracy, 1.0);
+      ASSERT_TRUE(r.trajectory_accuracy.has_value());
+      EXPECT_GE(*r.trajectory_accuracy, -1.0);
+      EXPECT_LE(*r.trajectory_accuracy, 1.0);
+      // Never a wasted query: the two trajectories differ in what is scored.
+      EXPECT_NE(r.a.features, r.b.features);
+      ASSERT_TRUE(r.distinct_candidates.has_value());
+      EXPECT_GE(*r.distinct_candidates, 2);
     }
   }
 }
@@ -215,6 +224,9 @@ TEST(ExperimentTest, ShortExperimentMakesCsvFiguresAndTableAndResumes) {
   std::string line;
   ASSERT_TRUE(std::getline(csv, line));
   EXPECT_EQ(line.rfind("session_id,method,user,seed,round,accuracy", 0), 0u) << line;
+  EXPECT_NE(line.find(",trajectory_accuracy,distinct_candidates,equal_features"),
+            std::string::npos)
+      << line;
   int rows = 0;
   std::map<std::string, int> per_method;
   while (std::getline(csv, line)) {
@@ -272,6 +284,14 @@ TEST(ExperimentTest, ShortExperimentMakesCsvFiguresAndTableAndResumes) {
   }
   EXPECT_EQ(table.find("| CR |"), std::string::npos);
   EXPECT_NE(table.find("first round with mean ≥ 0.9"), std::string::npos);
+  // The second accuracy column, and no method asked a pair of equal features.
+  EXPECT_NE(table.find("final trajectory accuracy | pairs with equal features |"),
+            std::string::npos);
+  for (const std::string& row : {std::string("| CRED |"), std::string("| RR |")}) {
+    const std::string line = table.substr(table.find(row), table.find('\n', table.find(row)) -
+                                                               table.find(row));
+    EXPECT_EQ(line.substr(line.size() - 6), " | 0 |") << line;
+  }
 
   // Resuming a finished run redoes nothing.
   const auto before = RoundUtimes(db);

@@ -104,6 +104,70 @@ TEST_F(QueryGeneratorTest, SameSeedAndRoundGiveTheSameQuery) {
   }
 }
 
+// A belief concentrated near the user-study weights: the M counterfactual
+// plans coincide, as they do late in a session.
+Belief ConcentratedBelief(const Eigen::VectorXd& w, double spread, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal;
+  Belief belief;
+  belief.samples.resize(500, w.size());
+  for (int i = 0; i < 500; ++i) {
+    for (int j = 0; j < w.size(); ++j) belief.samples(i, j) = w[j] + spread * normal(rng);
+  }
+  belief.mean = belief.samples.colwise().mean().transpose();
+  return belief;
+}
+
+bool SameFeatures(const Trajectory& a, const Trajectory& b) {
+  return (a.features - b.features).cwiseAbs().maxCoeff() <= 1e-9;
+}
+
+TEST_F(QueryGeneratorTest, NoMethodAsksTrajectoriesWithEqualFeatures) {
+  const Eigen::VectorXd w = domain_->user_study_weights();
+  for (double spread : {0.0, 0.01, 0.05}) {
+    const Belief belief = ConcentratedBelief(w, spread, 5);
+    for (Method method : AllMethods()) {
+      SCOPED_TRACE(MethodName(method) + " spread " + std::to_string(spread));
+      QueryGenerator generator(*domain_, *backend_, Small(method));
+      for (int round = 1; round <= 3; ++round) {
+        const Query q = generator.Generate(belief, round);
+        EXPECT_FALSE(SameFeatures(q.a, q.b)) << "round " << round;
+        EXPECT_GE(q.distinct_candidates, 2);
+        if (TrajectoryStrategyOf(method) != TrajectoryStrategy::kCounterfactual) {
+          EXPECT_EQ(q.widening_weights, 0);
+        }
+      }
+    }
+  }
+}
+
+TEST_F(QueryGeneratorTest, CollapsedCounterfactualPlansAreWidenedUntilInformative) {
+  const Eigen::VectorXd w = domain_->user_study_weights();
+  const Belief belief = ConcentratedBelief(w, 0.01, 6);
+  for (Method method : {Method::kCred, Method::kCr}) {
+    SCOPED_TRACE(MethodName(method));
+    QueryGenerator::Options options = Small(method);
+    QueryGenerator widened(*domain_, *backend_, options);
+    const Query q = widened.Generate(belief, 1);
+    options.min_info_gain = 0.0;  // never widen: the M plans as they are
+    QueryGenerator plain(*domain_, *backend_, options);
+    Query p;
+    try {
+      p = plain.Generate(belief, 1);
+    } catch (const std::runtime_error&) {
+      p.info_gain = 0.0;  // every environment's M plans were one route
+    }
+    EXPECT_GT(q.widening_weights, 0);
+    EXPECT_GE(q.info_gain, 1e-3);
+    EXPECT_GT(q.info_gain, p.info_gain);
+    EXPECT_EQ(p.widening_weights, 0);
+    // Widening is part of the round's deterministic recipe.
+    const Query again = QueryGenerator(*domain_, *backend_, Small(method)).Generate(belief, 1);
+    EXPECT_EQ(again.a.features, q.a.features);
+    EXPECT_EQ(again.b.features, q.b.features);
+  }
+}
+
 TEST_F(QueryGeneratorTest, RejectsABeliefOfTheWrongDimension) {
   QueryGenerator generator(*domain_, *backend_, Small(Method::kCred));
   Belief wrong;

@@ -195,13 +195,15 @@ void WriteCsv(const std::string& path, const SessionStore& store,
   std::ofstream out(path);
   CRED_CHECK_ARG(out, "cannot write the CSV file " << path);
   out << "session_id,method,user,seed,round,accuracy,info_gain,generation_ms,wall_ms,"
-         "environments_evaluated\n";
+         "environments_evaluated,trajectory_accuracy,distinct_candidates,equal_features\n";
   out.precision(10);
   for (const Planned& p : plan) {
     for (const RoundRecord& r : store.LoadRounds(p.config.session_id)) {
       out << r.session_id << ',' << p.method << ',' << p.user << ',' << p.config.seed << ','
           << r.round << ',' << r.accuracy.value_or(0.0) << ',' << r.info_gain << ','
-          << r.generation_ms << ',' << r.wall_ms << ',' << r.environments_evaluated << '\n';
+          << r.generation_ms << ',' << r.wall_ms << ',' << r.environments_evaluated << ','
+          << r.trajectory_accuracy.value_or(0.0) << ',' << r.distinct_candidates.value_or(0)
+          << ',' << (r.a.features == r.b.features ? 1 : 0) << '\n';
     }
   }
   CRED_CHECK_ARG(out.good(), "writing " << path << " failed");

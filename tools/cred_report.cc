@@ -3,7 +3,9 @@
 // seeds), one panel per experiment: baselines (CRED, RR, MBP), ablations
 // (CRED, CR, MBP-ED), domain randomisation (CRED, RR-DR, MBP-DR, CR-DR) — as
 // PNG and SVG through gnuplot, plus a Markdown table per method: final
-// accuracy, rounds to reach 0.9 and 0.95, and query-generation time per round.
+// accuracy, rounds to reach 0.9 and 0.95, query-generation time per round,
+// and, from CSVs that have the columns, the final trajectory accuracy (r over
+// real trajectories) and the number of rounds whose pair had equal features.
 
 #include <CLI/CLI.hpp>
 
@@ -70,6 +72,9 @@ Stat Summarise(const std::vector<double>& x) {
 
 struct MethodResults {
   std::map<int, std::vector<double>> accuracy;  // round -> one per session
+  // From CSVs that have the columns (cred-experiment's since schema 4).
+  std::map<int, std::vector<double>> trajectory_accuracy;
+  int equal_feature_pairs = 0;
   double generation_ms_sum = 0;
   int generation_count = 0;
   std::map<std::string, int> sessions;  // session id -> rounds seen
@@ -106,6 +111,13 @@ Experiment ReadCsv(const std::string& path) {
                c_round = column("round"), c_accuracy = column("accuracy"),
                c_generation = column("generation_ms"), c_user = column("user"),
                c_seed = column("seed");
+  // Optional: absent from CSVs written before they were added.
+  auto optional_column = [&](const std::string& name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    return it == header.end() ? std::string::npos : static_cast<size_t>(it - header.begin());
+  };
+  const size_t c_trajectory_accuracy = optional_column("trajectory_accuracy"),
+               c_equal = optional_column("equal_features");
   Experiment experiment;
   std::map<std::string, MethodResults>& results = experiment.results;
   int line_number = 1;
@@ -130,6 +142,12 @@ Experiment ReadCsv(const std::string& path) {
       experiment.users.insert(cells[c_user]);
       experiment.seeds.insert(cells[c_seed]);
       m.accuracy[round].push_back(accuracy);
+      if (c_trajectory_accuracy != std::string::npos) {
+        const double r = std::stod(cells[c_trajectory_accuracy]);
+        CRED_CHECK_ARG(std::isfinite(r), "a non-finite trajectory_accuracy");
+        m.trajectory_accuracy[round].push_back(r);
+      }
+      if (c_equal != std::string::npos) m.equal_feature_pairs += std::stoi(cells[c_equal]);
       m.generation_ms_sum += generation_ms;
       ++m.generation_count;
       ++m.sessions[cells[c_session]];
@@ -295,7 +313,8 @@ std::string Table(const ReportFlags& flags, const Experiment& experiment) {
   char buf[256];
   t << "| method | sessions | final round | final accuracy (mean ± 95 % CI) | accuracy at round "
     << flags.checkpoint << " | first round with mean ≥ 0.9 | mean ≥ 0.95 | query generation "
-    << "(ms per round) |\n|---|---|---|---|---|---|---|---|\n";
+    << "(ms per round) | final trajectory accuracy | pairs with equal features |\n"
+    << "|---|---|---|---|---|---|---|---|---|---|\n";
   for (Method method : AllMethods()) {
     const auto it = results.find(MethodName(method));
     if (it == results.end()) continue;
@@ -309,10 +328,19 @@ std::string Table(const ReportFlags& flags, const Experiment& experiment) {
       std::snprintf(buf, sizeof buf, "%.3f ± %.3f", s.mean, s.half_width);
       checkpoint = buf;
     }
-    std::snprintf(buf, sizeof buf, "| %s | %zu | %d | %.3f ± %.3f | %s | %s | %s | %.0f |\n",
+    std::string trajectory = "—", equal = "—";
+    if (!m.trajectory_accuracy.empty()) {
+      const Stat s = Summarise(m.trajectory_accuracy.rbegin()->second);
+      std::snprintf(buf, sizeof buf, "%.3f ± %.3f", s.mean, s.half_width);
+      trajectory = buf;
+      equal = std::to_string(m.equal_feature_pairs);
+    }
+    std::snprintf(buf, sizeof buf,
+                  "| %s | %zu | %d | %.3f ± %.3f | %s | %s | %s | %.0f | %s | %s |\n",
                   it->first.c_str(), m.sessions.size(), final_round, final_stat.mean,
                   final_stat.half_width, checkpoint.c_str(), reached(m, 0.9).c_str(),
-                  reached(m, 0.95).c_str(), m.generation_ms_sum / m.generation_count);
+                  reached(m, 0.95).c_str(), m.generation_ms_sum / m.generation_count,
+                  trajectory.c_str(), equal.c_str());
     t << buf;
   }
   return t.str();

@@ -46,6 +46,7 @@ Designer::Designer(Transport& transport, const Domain& domain, PlanningBackend& 
                                      << "' has " << domain_.feature_dim() << " features");
     const FeatureRanges ranges = domain_.feature_ranges();
     accuracy_.emplace(ranges.lower, ranges.upper);
+    trajectory_accuracy_.emplace(domain_);
   }
   for (size_t i = 0; i < options_.resume.size(); ++i) {
     const RoundReport& r = options_.resume[i];
@@ -102,6 +103,8 @@ std::vector<Designer::RoundReport> Designer::ReportsFromStore(
     report.answer = r.answer;
     report.belief_mean = r.belief_mean;
     report.accuracy = r.accuracy;
+    report.trajectory_accuracy = r.trajectory_accuracy;
+    report.query.distinct_candidates = r.distinct_candidates.value_or(0);
     report.wall_ms = r.wall_ms;
     report.response_ms = r.response_ms.value_or(0.0);
     report.answer_source = r.answer_source;
@@ -394,7 +397,11 @@ void Designer::HandleBelief(const belief_t& message) {
   report.query = query_;
   report.answer = *answer_;
   report.belief_mean = belief.mean;
-  if (accuracy_) report.accuracy = accuracy_->Evaluate(options_.config.user.w, belief.mean);
+  if (accuracy_) {
+    report.accuracy = accuracy_->Evaluate(options_.config.user.w, belief.mean);
+    report.trajectory_accuracy =
+        trajectory_accuracy_->Evaluate(options_.config.user.w, belief.mean);
+  }
   report.wall_ms = std::chrono::duration<double, std::milli>(Clock::now() - round_start_).count();
   report.response_ms = answer_message_.response_ms;
   report.answer_source = answer_message_.source;
@@ -411,9 +418,11 @@ void Designer::HandleBelief(const belief_t& message) {
   r.belief_mean = ToStdVector(belief.mean);
   r.has_accuracy = report.accuracy.has_value();
   r.accuracy = report.accuracy.value_or(0.0);
+  r.trajectory_accuracy = report.trajectory_accuracy.value_or(0.0);
   r.wall_ms = report.wall_ms;
   r.generation_ms = query_.generation_ms;
   r.environments_evaluated = query_.environments_evaluated;
+  r.distinct_candidates = query_.distinct_candidates;
   r.response_ms = report.response_ms;
   r.answer_source = report.answer_source;
   transport_.Publish(channels::kRound, r);

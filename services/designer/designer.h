@@ -49,6 +49,7 @@ class Designer {
     int answer = 0;               // +1 A, −1 B
     Eigen::VectorXd belief_mean;  // after the answer
     std::optional<double> accuracy;
+    std::optional<double> trajectory_accuracy;  // known when accuracy is
     double wall_ms = 0.0;
     double response_ms = 0.0;   // the answerer's, as its PREFERENCE says
     std::string answer_source;  // "simulated", "terminal", "web"
@@ -167,6 +168,7 @@ class Designer {
   HeaderStamper stamper_;
   QueryGenerator generator_;
   std::optional<RewardAccuracy> accuracy_;
+  std::optional<TrajectoryAccuracy> trajectory_accuracy_;
   std::unique_ptr<WorkQueue> queue_;
 
   mutable std::mutex mutex_;

@@ -50,7 +50,11 @@ RoundRecord ToRoundRecord(const round_t& m, const query_t* query,
   r.info_gain = m.info_gain;
   r.answer = m.answer;
   r.belief_mean = ToEigen(m.belief_mean);
-  if (m.has_accuracy) r.accuracy = m.accuracy;
+  if (m.has_accuracy) {
+    r.accuracy = m.accuracy;
+    r.trajectory_accuracy = m.trajectory_accuracy;
+  }
+  r.distinct_candidates = m.distinct_candidates;
   r.wall_ms = m.wall_ms;
   r.generation_ms = m.generation_ms;
   r.environments_evaluated = m.environments_evaluated;

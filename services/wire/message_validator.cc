@@ -362,6 +362,10 @@ std::string MessageValidator::Check(const round_t& m) const {
                " is neither +1 (A) nor -1 (B)")
       .Require(!m.has_accuracy || (std::isfinite(m.accuracy) && std::abs(m.accuracy) <= 1 + 1e-9),
                "accuracy ", m.accuracy, " outside [-1, 1]")
+      .Require(!m.has_accuracy || (std::isfinite(m.trajectory_accuracy) &&
+                                   std::abs(m.trajectory_accuracy) <= 1 + 1e-9),
+               "trajectory_accuracy ", m.trajectory_accuracy, " outside [-1, 1]")
+      .Require(m.distinct_candidates >= 0, "negative distinct_candidates")
       .Require(FiniteNonNegative(m.wall_ms), "wall_ms ", m.wall_ms,
                " is not a finite non-negative number")
       .Require(FiniteNonNegative(m.generation_ms), "generation_ms ", m.generation_ms,
