@@ -54,6 +54,8 @@ QueryGenerator::QueryGenerator(const Domain& domain, PlanningBackend& backend, O
                  "beta must be finite and > 0, got " << options_.beta);
   CRED_CHECK_ARG(std::isfinite(options_.min_info_gain) && options_.min_info_gain >= 0.0,
                  "min_info_gain must be finite and >= 0, got " << options_.min_info_gain);
+  CRED_CHECK_ARG(options_.widening_steps >= 0 && options_.widening_steps <= 4,
+                 "widening_steps must be in [0, 4], got " << options_.widening_steps);
   const long budget = static_cast<long>(options_.environment_evaluations) *
                       options_.num_diverse_weights;
   CRED_CHECK_ARG(budget <= kMaxRolloutsPerJob,
@@ -169,6 +171,7 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
   // environment, or the first one when no environment had a pair at all.
   Eigen::VectorXd widen_theta;
   std::vector<Trajectory> widen_pool;
+  int last_distinct = 0;  // of the candidates consider() last scored
   auto consider = [&](const Eigen::VectorXd& theta, const std::vector<Trajectory>& candidates,
                       bool widened = false) {
     Scored scored = BestPair(candidates, belief, allow_unfinished);
@@ -177,6 +180,7 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
       scored = BestPair(candidates, belief, /*allow_unfinished=*/true);
       finished = false;
     }
+    last_distinct = scored.distinct;
     if (!widened) {
       ++query.environments_evaluated;
       query.trajectories_generated += static_cast<int>(candidates.size());
@@ -257,14 +261,17 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
       break;
     }
   }
-  if (trajectories == TrajectoryStrategy::kCounterfactual && best < options_.min_info_gain &&
+  auto collapsed = [&] {
+    return best < options_.min_info_gain || 2 * query.distinct_candidates < m;
+  };
+  if (trajectories == TrajectoryStrategy::kCounterfactual && collapsed() &&
       widen_theta.size() > 0) {
     // The M plans were too alike: plan for more weights in that environment.
     const std::vector<int> more = SelectDiverseWeights(
         drawn, std::min(static_cast<int>(drawn.rows()), 2 * m), belief.mean);
     std::normal_distribution<double> normal;
     constexpr double kSigma[] = {0.1, 0.3, 1.0};
-    for (int step = 0; step < 4 && best < options_.min_info_gain; ++step) {
+    for (int step = 0; step < options_.widening_steps && collapsed(); ++step) {
       Eigen::MatrixXd extra;
       if (step == 0) {
         if (static_cast<int>(more.size()) <= m) continue;
@@ -287,6 +294,9 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
       widen_pool.insert(widen_pool.end(), std::make_move_iterator(planned.begin()),
                         std::make_move_iterator(planned.end()));
       consider(widen_theta, widen_pool, /*widened=*/true);
+      if (query.theta.size() == widen_theta.size() && query.theta == widen_theta) {
+        query.distinct_candidates = last_distinct;
+      }
     }
   }
   if (best < 0.0) {

@@ -54,13 +54,15 @@ class QueryGenerator {
     int environment_evaluations = 30;
     double epsilon = 0.25;  // MBP's ε-greedy exploration
     double beta = 1.0;      // the likelihood's β used to score information gain
-    // Counterfactual methods (CRED, CR): when no pair of the round reaches
-    // this many bits (the M plans coincide, as they do once the belief is
-    // concentrated), plan in the best environment for more weights, in up to
-    // 4 steps of M: the next most diverse belief samples, then belief samples
-    // pushed apart by noise of σ = 0.1, 0.3 and 1 (a widened belief), until a
-    // pair does. The pair is still scored under the belief itself.
+    // Counterfactual methods (CRED, CR, CR-DR): when the M plans collapse —
+    // the best environment has fewer than M/2 distinct candidates, or no pair
+    // of the round reaches min_info_gain bits, as happens once the belief is
+    // concentrated — plan in that environment for more weights, in up to
+    // widening_steps steps of M: the next most diverse belief samples, then the M diverse
+    // samples pushed apart by noise of σ = 0.1, 0.3 and 1 (a widened belief),
+    // until neither holds. The pairs are still scored under the belief.
     double min_info_gain = 1e-3;
+    int widening_steps = 4;  // 0: never widen; at most 4
     uint64_t seed = 0;
     BayesianOptimizer::Options bayesian_optimization;  // seed overridden per round
   };

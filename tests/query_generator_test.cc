@@ -149,7 +149,7 @@ TEST_F(QueryGeneratorTest, CollapsedCounterfactualPlansAreWidenedUntilInformativ
     QueryGenerator::Options options = Small(method);
     QueryGenerator widened(*domain_, *backend_, options);
     const Query q = widened.Generate(belief, 1);
-    options.min_info_gain = 0.0;  // never widen: the M plans as they are
+    options.widening_steps = 0;  // never widen: the M plans as they are
     QueryGenerator plain(*domain_, *backend_, options);
     Query p;
     try {
@@ -188,6 +188,12 @@ TEST(QueryGeneratorOptionsTest, RejectsBadOptions) {
   EXPECT_THROW(QueryGenerator(*domain, backend, o), InvalidArgument);
   o = {};
   o.epsilon = 1.5;
+  EXPECT_THROW(QueryGenerator(*domain, backend, o), InvalidArgument);
+  o = {};
+  o.min_info_gain = std::nan("");
+  EXPECT_THROW(QueryGenerator(*domain, backend, o), InvalidArgument);
+  o = {};
+  o.widening_steps = 5;
   EXPECT_THROW(QueryGenerator(*domain, backend, o), InvalidArgument);
 }
 
