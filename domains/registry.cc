@@ -21,9 +21,9 @@ NodeSpec ParseNodeSpec(const nlohmann::json& value, const char* key) {
 }
 
 std::unique_ptr<Domain> MakeNavigation(const nlohmann::json& config) {
-  static const std::vector<std::string> kKeys = {"name",         "map",   "start",  "goal",
-                                                 "terrain_set",  "segments", "terrain_seed",
-                                                 "gamma",        "horizon",  "length_unit_m"};
+  static const std::vector<std::string> kKeys = {"name",         "map",      "start",
+                                                 "goal",         "terrain_set", "segments",
+                                                 "terrain_seed", "max_length_factor", "length_unit_m"};
   for (auto it = config.begin(); it != config.end(); ++it) {
     CRED_CHECK_ARG(std::find(kKeys.begin(), kKeys.end(), it.key()) != kKeys.end(),
                    "unknown navigation config key '" << it.key() << "'");
@@ -41,9 +41,8 @@ std::unique_ptr<Domain> MakeNavigation(const nlohmann::json& config) {
     if (config.contains("terrain_seed")) {
       options.base_terrain_seed = GetInteger<uint64_t>(config.at("terrain_seed"), "terrain_seed");
     }
-    if (config.contains("gamma")) options.gamma = config.at("gamma").get<double>();
-    if (config.contains("horizon"))
-      options.horizon = GetInteger<int>(config.at("horizon"), "horizon");
+    if (config.contains("max_length_factor"))
+      options.max_length_factor = config.at("max_length_factor").get<double>();
     if (config.contains("length_unit_m")) {
       options.length_unit_m = config.at("length_unit_m").get<double>();
     }
@@ -114,8 +113,8 @@ nlohmann::json DefaultDomainConfig(const std::string& name) {
     const NavigationDomain::Options d;
     return {{"name", "navigation"},        {"map", d.map_path},
             {"terrain_set", d.terrain_set.name}, {"segments", d.num_segments},
-            {"terrain_seed", d.base_terrain_seed}, {"gamma", d.gamma},
-            {"horizon", d.horizon},              {"length_unit_m", d.length_unit_m}};
+            {"terrain_seed", d.base_terrain_seed}, {"max_length_factor", d.max_length_factor},
+            {"length_unit_m", d.length_unit_m}};
   }
   if (name == "lunar-lander") {
     const LunarLanderDomain::Options d;

@@ -6,6 +6,7 @@
 //   cred-draw --db cred-session.db --session ID --round K -o round.svg
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -92,7 +93,7 @@ std::string DrawRecordedRound(const std::string& db, const std::string& session,
 int main(int argc, char** argv) {
   CLI::App app{
       "Draws a navigation map (streets coloured by terrain, start and goal) with up to two\n"
-      "value-iteration trajectories A and B as arrows, and writes it as SVG.\n"
+      "planned trajectories A and B as arrows, and writes it as SVG.\n"
       "Weight vectors and theta are comma-separated; features are [length, <terrains>].\n"
       "With --db, --session and --round: round K of a recorded session of any domain, A and B "
       "side by side as its participant saw them."};
@@ -101,8 +102,8 @@ int main(int argc, char** argv) {
   uint64_t city_seed = 1;
   std::string start, goal, terrain_set = "default", output;
   uint64_t terrain_seed = 1;
-  int segments = 6, horizon = 0;
-  double gamma = 1.0;
+  int segments = 6;
+  double max_length_factor = cred::NavigationDomain::Options{}.max_length_factor;
   std::vector<double> theta, wa, wb;
   bool user_study = false;
 
@@ -135,9 +136,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--theta", theta, "environment theta in [0,1]^segments; default: the domain's default theta")
       ->delimiter(',');
-  app.add_option("--horizon", horizon, "most steps a route may take; 0: twice the shortest path's hops")
+  app.add_option("--max-length-factor", max_length_factor,
+                 "routes are at most this many times the shortest start->goal length")
       ->capture_default_str();
-  app.add_option("--gamma", gamma, "discount in (0, 1]")->capture_default_str();
   auto* wa_option = app.add_option("--wa", wa, "weights of trajectory A")->delimiter(',');
   app.add_flag("--user-study", user_study,
                "trajectory A uses the user-study ground truth w ~ [-1, -0.1, -2, -5, -0.1]")
@@ -170,8 +171,7 @@ int main(int argc, char** argv) {
     options.terrain_set = cred::TerrainSetByName(terrain_set);
     options.base_terrain_seed = terrain_seed;
     options.num_segments = segments;
-    options.horizon = horizon;
-    options.gamma = gamma;
+    options.max_length_factor = max_length_factor;
     std::optional<cred::NavigationDomain> domain;
     if (synthetic > 0) {
       cred::SyntheticCityOptions city;
@@ -206,7 +206,7 @@ int main(int argc, char** argv) {
     std::cout << "map: " << g.source << " (" << g.num_nodes() << " intersections, " << g.segments.size()
               << " street segments)\n"
               << "start " << g.nodes[domain->start_node()].id << ", goal " << g.nodes[domain->goal_node()].id
-              << ", horizon " << domain->horizon() << ", theta " << Format(env_theta) << "\n";
+              << ", routes up to " << std::lround(domain->max_length_m()) << " m" << ", theta " << Format(env_theta) << "\n";
     std::string names;
     for (const std::string& n : domain->feature_names()) names += (names.empty() ? "" : ",") + n;
     for (size_t i = 0; i < trajectories.size(); ++i) {

@@ -1,9 +1,13 @@
-// Plan time per (θ, w): value iteration plus route extraction and features.
+// Plan time per (θ, w): the route search plus the trajectory's features.
 // Targets on the development machine: the default map under 1 ms,
 // aguascalientes.osm.pbf under 5 ms, a 10,000-node synthetic city under 30 ms.
+// Each map also reports the figures of Measure below.
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -15,8 +19,70 @@
 namespace cred {
 namespace {
 
+// Once per map, before timing: over the same 16 (θ, w) as PlanLoop, the
+// median and largest time of one plan (the exact search's time varies by
+// orders of magnitude with w); and, when `routes` is set, over plans for 100
+// seeded unit w in the default θ and in each of 4 random θ (500 plans), the
+// median and longest route and the median |wᵀΔΦ| of consecutive pairs of
+// those plans for a third random unit w (how far apart a query's two routes
+// are in reward, in the length unit; DESIGN.md's β = 1 likelihood).
+struct MapFigures {
+  double median_plan_ms = 0.0, max_plan_ms = 0.0;
+  double median_route_m = 0.0, max_route_m = 0.0, median_abs_reward_gap = 0.0;
+};
+
+Eigen::VectorXd RandomUnit(SplitMix64& rng, int d) {
+  Eigen::VectorXd w(d);
+  for (int c = 0; c < d; ++c) w[c] = rng.Normal();
+  return w.normalized();
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+MapFigures Measure(const NavigationDomain& domain, bool routes) {
+  MapFigures f;
+  {
+    SplitMix64 rng(1);  // PlanLoop's draws
+    std::vector<double> ms;
+    for (int i = 0; i < 16; ++i) {
+      Eigen::VectorXd theta(domain.parameter_space().dim());
+      for (int k = 0; k < theta.size(); ++k) theta[k] = rng.Uniform();
+      const auto env = domain.MakeEnvironment(theta);
+      const Eigen::VectorXd w = RandomUnit(rng, domain.feature_dim());
+      const auto t0 = std::chrono::steady_clock::now();
+      benchmark::DoNotOptimize(domain.Plan(*env, w).features.data());
+      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+    f.median_plan_ms = Median(ms);
+    f.max_plan_ms = *std::max_element(ms.begin(), ms.end());
+  }
+  if (!routes) return f;
+  SplitMix64 rng(2);
+  std::vector<double> meters, gaps;
+  for (int i = 0; i < 5; ++i) {
+    Eigen::VectorXd theta = domain.default_theta();
+    if (i > 0)
+      for (int k = 0; k < theta.size(); ++k) theta[k] = rng.Uniform();
+    const auto env = domain.MakeEnvironment(theta);
+    Eigen::VectorXd previous;
+    for (int j = 0; j < 100; ++j) {
+      const Trajectory t = domain.Plan(*env, RandomUnit(rng, domain.feature_dim()));
+      meters.push_back(t.features[0] * domain.length_unit_m());
+      if (j > 0) gaps.push_back(std::abs(RandomUnit(rng, domain.feature_dim()).dot(t.features - previous)));
+      previous = t.features;
+    }
+  }
+  f.median_route_m = Median(meters);
+  f.max_route_m = *std::max_element(meters.begin(), meters.end());
+  f.median_abs_reward_gap = Median(gaps);
+  return f;
+}
+
 // Cycles through a fixed set of random (θ, w) so no single easy case is timed.
-void PlanLoop(benchmark::State& state, const NavigationDomain& domain) {
+void PlanLoop(benchmark::State& state, const NavigationDomain& domain, const MapFigures& figures) {
   SplitMix64 rng(1);
   std::vector<std::shared_ptr<const Environment>> envs;
   std::vector<Eigen::VectorXd> weights;
@@ -24,9 +90,7 @@ void PlanLoop(benchmark::State& state, const NavigationDomain& domain) {
     Eigen::VectorXd theta(domain.parameter_space().dim());
     for (int k = 0; k < theta.size(); ++k) theta[k] = rng.Uniform();
     envs.push_back(domain.MakeEnvironment(theta));
-    Eigen::VectorXd w(domain.feature_dim());
-    for (int c = 0; c < w.size(); ++c) w[c] = rng.Normal();
-    weights.push_back(w.normalized());
+    weights.push_back(RandomUnit(rng, domain.feature_dim()));
   }
   size_t i = 0;
   for (auto _ : state) {
@@ -36,12 +100,21 @@ void PlanLoop(benchmark::State& state, const NavigationDomain& domain) {
   }
   state.counters["nodes"] = domain.graph().num_nodes();
   state.counters["edges"] = domain.graph().num_edges();
-  state.counters["horizon"] = domain.horizon();
+  state.counters["shortest_m"] = domain.length_scale_m();
+  state.counters["max_length_m"] = domain.max_length_m();
+  state.counters["median_plan_ms"] = figures.median_plan_ms;
+  state.counters["max_plan_ms"] = figures.max_plan_ms;
+  if (figures.median_route_m > 0.0) {
+    state.counters["median_route_m"] = figures.median_route_m;
+    state.counters["max_route_m"] = figures.max_route_m;
+    state.counters["median_abs_wdphi"] = figures.median_abs_reward_gap;
+  }
 }
 
 void BM_PlanDefaultMap(benchmark::State& state) {
   static const NavigationDomain domain(NavigationDomain::Options{});
-  PlanLoop(state, domain);
+  static const MapFigures figures = Measure(domain, true);
+  PlanLoop(state, domain, figures);
 }
 BENCHMARK(BM_PlanDefaultMap)->Unit(benchmark::kMicrosecond);
 
@@ -56,7 +129,8 @@ void BM_PlanAguascalientes(benchmark::State& state) {
     options.map_path = path;
     return options;
   }());
-  PlanLoop(state, domain);
+  static const MapFigures figures = Measure(domain, true);
+  PlanLoop(state, domain, figures);
 }
 BENCHMARK(BM_PlanAguascalientes)->Unit(benchmark::kMillisecond);
 
@@ -69,7 +143,9 @@ void BM_PlanSyntheticCity10k(benchmark::State& state) {
         return MakeSyntheticCity(city);
       }(),
       NavigationDomain::Options{});
-  PlanLoop(state, domain);
+  // No route figures: 500 more plans would take too long here.
+  static const MapFigures figures = Measure(domain, false);
+  PlanLoop(state, domain, figures);
 }
 BENCHMARK(BM_PlanSyntheticCity10k)->Unit(benchmark::kMillisecond);
 

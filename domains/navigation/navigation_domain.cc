@@ -16,12 +16,12 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kMetersPerDegree = 6371008.8 * kPi / 180.0;
 
-// Index of the node farthest (straight line) from p; ties to the lowest index,
-// which is the lowest id since nodes are sorted.
-int Farthest(const StreetGraph& graph, const LatLon& p) {
-  int best = 0;
+// Index of the candidate farthest (straight line) from p; ties to the lowest
+// index, which is the lowest id since nodes are sorted.
+int Farthest(const StreetGraph& graph, const std::vector<int>& candidates, const LatLon& p) {
+  int best = candidates.front();
   double best_d = -1.0;
-  for (int i = 0; i < graph.num_nodes(); ++i) {
+  for (int i : candidates) {
     const double d = HaversineMeters(p, graph.nodes[i].position);
     if (d > best_d) {
       best_d = d;
@@ -29,6 +29,43 @@ int Farthest(const StreetGraph& graph, const LatLon& p) {
     }
   }
   return best;
+}
+
+// The nodes of the undirected street graph's 2-core, in index order: what is
+// left after repeatedly removing nodes with at most one distinct neighbour,
+// i.e. every node not on a dead-end chain. All nodes when fewer than two are
+// left (a map that is a tree has only dead ends).
+std::vector<int> TwoCore(const StreetGraph& graph) {
+  const int n = graph.num_nodes();
+  std::vector<std::vector<int>> neighbours(n);
+  for (const StreetEdge& e : graph.edges) {
+    neighbours[e.from].push_back(e.to);
+    neighbours[e.to].push_back(e.from);
+  }
+  std::vector<int> degree(n), peel;
+  for (int v = 0; v < n; ++v) {
+    std::sort(neighbours[v].begin(), neighbours[v].end());
+    neighbours[v].erase(std::unique(neighbours[v].begin(), neighbours[v].end()), neighbours[v].end());
+    degree[v] = static_cast<int>(neighbours[v].size());
+    if (degree[v] <= 1) peel.push_back(v);
+  }
+  std::vector<char> removed(n, 0);
+  while (!peel.empty()) {
+    const int v = peel.back();
+    peel.pop_back();
+    if (removed[v]) continue;
+    removed[v] = 1;
+    for (int u : neighbours[v])
+      if (!removed[u] && --degree[u] <= 1) peel.push_back(u);
+  }
+  std::vector<int> core;
+  for (int v = 0; v < n; ++v)
+    if (!removed[v]) core.push_back(v);
+  if (core.size() < 2) {
+    core.resize(n);
+    for (int v = 0; v < n; ++v) core[v] = v;
+  }
+  return core;
 }
 // The user study's weight of a terrain (length is −1), NaN when it has none.
 double StudyWeight(const std::string& terrain) {
@@ -60,10 +97,9 @@ void NavigationDomain::Initialise() {
                  "num_segments = " << k_stretches << " is outside [1, 1000]");
   CRED_CHECK_ARG(std::isfinite(options_.length_unit_m) && options_.length_unit_m > 0.0,
                  "length_unit_m = " << options_.length_unit_m << " must be finite and > 0");
-  CRED_CHECK_ARG(options_.horizon >= 0, "horizon = " << options_.horizon << " must be >= 0 (0: automatic)");
-  CRED_CHECK_ARG(std::isfinite(options_.horizon_factor) && options_.horizon_factor >= 1.0 &&
-                     options_.horizon_factor <= 100.0,
-                 "horizon_factor = " << options_.horizon_factor << " is outside [1, 100]");
+  CRED_CHECK_ARG(std::isfinite(options_.max_length_factor) && options_.max_length_factor >= 1.0 &&
+                     options_.max_length_factor <= 100.0,
+                 "max_length_factor = " << options_.max_length_factor << " is outside [1, 100]");
   CRED_CHECK_ARG(options_.range_environments >= 0 && options_.range_weights >= 0 &&
                      options_.range_rollouts >= 0,
                  "feature-range sample counts must be >= 0");
@@ -77,9 +113,12 @@ void NavigationDomain::Initialise() {
   }
   int start = options_.start ? Resolve(*options_.start, "start") : -1;
   int goal = options_.goal ? Resolve(*options_.goal, "goal") : -1;
-  if (start < 0 && goal < 0) start = Farthest(graph_, centre);
-  if (goal < 0) goal = Farthest(graph_, graph_.nodes[start].position);
-  if (start < 0) start = Farthest(graph_, graph_.nodes[goal].position);
+  if (start < 0 || goal < 0) {
+    const std::vector<int> core = TwoCore(graph_);
+    if (start < 0 && goal < 0) start = Farthest(graph_, core, centre);
+    if (goal < 0) goal = Farthest(graph_, core, graph_.nodes[start].position);
+    if (start < 0) start = Farthest(graph_, core, graph_.nodes[goal].position);
+  }
   CRED_CHECK_ARG(start != goal, "start and goal are the same intersection (node "
                                     << graph_.nodes[start].id << ")");
 
@@ -143,12 +182,8 @@ void NavigationDomain::Initialise() {
     parameter_space_.descriptions.push_back(description.str());
   }
 
-  ValueIterationPlanner::Options planner_options;
-  planner_options.gamma = options_.gamma;
-  planner_options.horizon = options_.horizon > 0
-                                ? options_.horizon
-                                : static_cast<int>(std::ceil(options_.horizon_factor * hops));
-  planner_ = std::make_unique<ValueIterationPlanner>(graph_, start, goal, planner_options);
+  planner_ = std::make_unique<SimpleRoutePlanner>(graph_, start, goal,
+                                                  options_.max_length_factor * length_scale_m_);
 
   feature_names_ = {"length"};
   terrain_feature_.assign(terrains.size(), -1);
@@ -272,16 +307,7 @@ Trajectory NavigationDomain::RouteTrajectory(const Environment& env, const std::
 }
 
 Trajectory NavigationDomain::Plan(const Environment& env, const Eigen::VectorXd& w) const {
-  const ValueIterationPlanner::Policy policy = planner_->Solve(EdgeRewards(env, w));
-  const ValueIterationPlanner::Route route = planner_->GreedyRoute(policy);
-  Trajectory t = RouteTrajectory(env, route.edges);
-  if (!route.reached_goal) {
-    std::ostringstream note;
-    note << "the goal is " << planner_->hops_to_goal(start_node())
-         << " street segments from the start, more than the horizon H = " << horizon();
-    t.note = note.str();
-  }
-  return t;
+  return RouteTrajectory(env, planner_->Best(EdgeRewards(env, w)).edges);
 }
 
 std::vector<Trajectory> NavigationDomain::RandomRollouts(const Environment& env, int count,
@@ -290,25 +316,13 @@ std::vector<Trajectory> NavigationDomain::RandomRollouts(const Environment& env,
   Cast(env);
   std::vector<Trajectory> rollouts;
   rollouts.reserve(count);
-  std::vector<int> choices;
   for (int k = 0; k < count; ++k) {
     SplitMix64 rng(StreamSeed(seed, static_cast<uint64_t>(k)));
     std::vector<int> edges;
-    int node = start_node();
-    int previous = -1;
-    for (int step = 0; step < horizon() && node != goal_node(); ++step) {
-      choices.clear();
-      for (int e = graph_.out_offsets[node]; e < graph_.out_offsets[node + 1]; ++e)
-        if (previous < 0 || graph_.edges[e].segment != graph_.edges[previous].segment) choices.push_back(e);
-      if (choices.empty())  // dead end: turning back is the only way
-        for (int e = graph_.out_offsets[node]; e < graph_.out_offsets[node + 1]; ++e) choices.push_back(e);
-      previous = choices[rng.Below(static_cast<int>(choices.size()))];
-      edges.push_back(previous);
-      node = graph_.edges[previous].to;
-    }
-    Trajectory t = RouteTrajectory(env, edges);
-    if (!t.reached_goal) t.note = "random walk without goal constraint; " + t.note;
-    rollouts.push_back(std::move(t));
+    for (std::vector<int> next = planner_->Continuations(edges); !next.empty();
+         next = planner_->Continuations(edges))
+      edges.push_back(next[rng.Below(static_cast<int>(next.size()))]);
+    rollouts.push_back(RouteTrajectory(env, edges));
   }
   return rollouts;
 }
@@ -317,30 +331,22 @@ Trajectory NavigationDomain::EpsilonGreedyRollout(const Environment& env, const 
                                                   double epsilon, uint64_t seed) const {
   CRED_CHECK_ARG(std::isfinite(epsilon) && epsilon >= 0.0 && epsilon <= 1.0,
                  "epsilon = " << epsilon << " is outside [0, 1]");
-  const ValueIterationPlanner::Policy policy = planner_->Solve(EdgeRewards(env, w));
+  const std::vector<double> rewards = EdgeRewards(env, w);
+  // The route the greedy steps follow: the plan, and after each random step
+  // off it the best completion of the route so far.
+  std::vector<int> plan = planner_->Best(rewards).edges;
   SplitMix64 rng(StreamSeed(seed, 0));
   std::vector<int> edges;
-  int node = start_node();
-  for (int steps_left = horizon(); steps_left > 0 && node != goal_node(); --steps_left) {
-    const int begin = graph_.out_offsets[node];
-    const int degree = graph_.out_offsets[node + 1] - begin;
-    int e = -1;
+  while (edges.size() < plan.size()) {
+    int e = plan[edges.size()];
     if (rng.Uniform() < epsilon) {
-      e = begin + rng.Below(degree);
-    } else {
-      e = planner_->BestEdge(policy, node, steps_left);
-      if (e < 0) {  // the goal is out of reach in time: head for it by fewest hops
-        for (int c = begin; c < begin + degree; ++c)
-          if (e < 0 || planner_->hops_to_goal(graph_.edges[c].to) < planner_->hops_to_goal(graph_.edges[e].to))
-            e = c;
-      }
+      const std::vector<int> next = planner_->Continuations(edges);
+      e = next[rng.Below(static_cast<int>(next.size()))];
     }
     edges.push_back(e);
-    node = graph_.edges[e].to;
+    if (e != plan[edges.size() - 1]) plan = planner_->BestCompletion(rewards, edges).edges;
   }
-  Trajectory t = RouteTrajectory(env, edges);
-  if (!t.reached_goal) t.note = "epsilon-greedy rollout ran out of its H steps; " + t.note;
-  return t;
+  return RouteTrajectory(env, edges);
 }
 
 FeatureRanges NavigationDomain::feature_ranges() const {

@@ -24,9 +24,12 @@
 // stretch, the base terrain covering most of its length (the centre of that
 // terrain's interval).
 //
-// Plans are finite-horizon value iteration (value_iteration.h) with reward
-// wᵀΦ(edge); rollouts walk at most H steps. Trajectory::states are OSM node
-// ids; Trajectory::path is in metres east/north of the map's centre.
+// Routes — plans and rollouts alike — are simple (no intersection, hence no
+// street segment, twice) and at most max_length_factor × the shortest
+// start→goal length long: routes a delivery robot would drive. Plans are the
+// exact maximum-reward such route for reward wᵀΦ (simple_route_planner.h).
+// Trajectory::states are OSM node ids; Trajectory::path is in metres
+// east/north of the map's centre.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -40,7 +43,7 @@
 #include "domains/navigation/osm_import.h"
 #include "domains/navigation/street_graph.h"
 #include "domains/navigation/terrain.h"
-#include "domains/navigation/value_iteration.h"
+#include "domains/navigation/simple_route_planner.h"
 
 namespace cred {
 
@@ -75,18 +78,22 @@ class NavigationDomain : public Domain {
     // Unset: the intersection farthest from the mean position of all
     // intersections is the start and the one farthest from the start the
     // goal (straight-line distance, ties to the lowest node id); with only
-    // one given, the other is the node farthest from it.
+    // one given, the other is the node farthest from it. Defaults are chosen
+    // only among the intersections of the street graph's 2-core (those left
+    // after repeatedly removing intersections with one neighbour), so a
+    // default start or goal never sits at the end of a dead-end stub that
+    // every route must drive first or last.
     std::optional<NodeSpec> start;
     std::optional<NodeSpec> goal;
     TerrainSet terrain_set = DefaultTerrainSet();
     int num_segments = 6;         // K: stretches of the shortest path θ controls
     double length_unit_m = 50.0;  // metres per unit of every feature (> 0)
     uint64_t base_terrain_seed = 1;
-    double gamma = 1.0;           // discount in (0, 1]
-    // H, the most steps a walk may take. 0: ceil(horizon_factor × hops of the
-    // default shortest path) — room for detours with twice as many turns.
-    int horizon = 0;
-    double horizon_factor = 2.0;
+    // Routes are at most max_length_factor × the shortest start→goal length
+    // (in [1, 100]). The exact route search's time grows exponentially with
+    // the slack: 1.2 keeps aguascalientes within its plan-time target
+    // (docs/domain-navigation.md has the figures).
+    double max_length_factor = 1.2;
     // Feature ranges (computed on first use, then cached): the default θ plus
     // `range_environments` random θ; in each, plans for `range_weights` random
     // unit w (any signs) and `range_rollouts` random rollouts.
@@ -110,14 +117,15 @@ class NavigationDomain : public Domain {
   Eigen::VectorXd default_theta() const override { return default_theta_; }
   std::shared_ptr<const Environment> MakeEnvironment(const Eigen::VectorXd& theta) const override;
   Trajectory Plan(const Environment& env, const Eigen::VectorXd& w) const override;
-  // Random walks from the start, at most H steps, stopping at the goal. A walk
-  // does not turn straight back unless it is at a dead end, so it explores
-  // rather than dithers. reached_goal says whether it ended at the goal.
+  // Random routes: from the start, each step uniformly among the edges after
+  // which a simple route to the goal within the length bound still exists
+  // (SimpleRoutePlanner::Continuations), so every rollout reaches the goal.
   std::vector<Trajectory> RandomRollouts(const Environment& env, int count,
                                          uint64_t seed) const override;
-  // The H-step policy for w, with a uniformly random action with probability
-  // epsilon. Where a random detour has left the goal out of reach in the steps
-  // remaining, the greedy step heads for it by fewest hops.
+  // The plan for w, with each step replaced with probability epsilon by a
+  // uniformly random one of the allowed edges (as in RandomRollouts); after a
+  // random step that leaves the plan, the rest is the best completion of the
+  // route so far (SimpleRoutePlanner::BestCompletion).
   Trajectory EpsilonGreedyRollout(const Environment& env, const Eigen::VectorXd& w, double epsilon,
                                   uint64_t seed) const override;
   // Per feature, [min, max] over the sampled trajectories (Options:
@@ -142,7 +150,8 @@ class NavigationDomain : public Domain {
   const std::vector<int>& base_terrain() const { return base_terrain_; }
   int start_node() const { return planner_->start(); }
   int goal_node() const { return planner_->goal(); }
-  int horizon() const { return planner_->horizon(); }
+  // The longest route allowed, in metres: max_length_factor × L₀.
+  double max_length_m() const { return planner_->max_length_m(); }
   // L₀, the length of the default start→goal shortest path, in metres.
   double length_scale_m() const { return length_scale_m_; }
   double length_unit_m() const { return options_.length_unit_m; }
@@ -166,7 +175,7 @@ class NavigationDomain : public Domain {
   Options options_;
   StreetGraph graph_;
   std::vector<int> base_terrain_;
-  std::unique_ptr<ValueIterationPlanner> planner_;
+  std::unique_ptr<SimpleRoutePlanner> planner_;
   double length_scale_m_ = 1.0;
   std::vector<int> shortest_path_;
   std::vector<std::vector<int>> stretches_;

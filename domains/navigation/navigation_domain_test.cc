@@ -5,7 +5,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
 #include <set>
@@ -47,14 +49,17 @@ Eigen::VectorXd UniformTheta(const NavigationDomain& d, int terrain) {
   return Eigen::VectorXd::Constant(d.parameter_space().dim(), d.terrain_set().ThetaOf(terrain));
 }
 
-// A trajectory is a walk along graph edges from the start, within H steps,
-// that stops once it reaches the goal, with terrain distances summing to the
-// length (with an unreported terrain, the reported ones sum to at most it).
+// A trajectory is a simple route along graph edges from the start to the goal
+// (no intersection twice), no longer than the bound, with terrain distances
+// summing to the length (with an unreported terrain, the reported ones sum to
+// at most it).
 void ExpectValidWalk(const NavigationDomain& d, const Trajectory& t) {
   const StreetGraph& g = d.graph();
   ASSERT_FALSE(t.states.empty());
   EXPECT_EQ(t.states.front(), g.nodes[d.start_node()].id);
-  EXPECT_LE(static_cast<int>(t.states.size()) - 1, d.horizon());
+  EXPECT_LE(t.features[0] * d.length_unit_m(), d.max_length_m() * (1 + 1e-9));
+  EXPECT_EQ(std::set<int64_t>(t.states.begin(), t.states.end()).size(), t.states.size())
+      << "the route visits an intersection twice";
   for (size_t i = 0; i + 1 < t.states.size(); ++i) {
     const int a = g.FindNode(t.states[i]), b = g.FindNode(t.states[i + 1]);
     ASSERT_GE(a, 0);
@@ -63,8 +68,9 @@ void ExpectValidWalk(const NavigationDomain& d, const Trajectory& t) {
     for (int e = g.out_offsets[a]; e < g.out_offsets[a + 1]; ++e) adjacent |= g.edges[e].to == b;
     EXPECT_TRUE(adjacent) << t.states[i] << " -> " << t.states[i + 1];
   }
-  EXPECT_EQ(t.reached_goal, t.states.back() == g.nodes[d.goal_node()].id);
-  EXPECT_EQ(t.note.empty(), t.reached_goal);
+  EXPECT_TRUE(t.reached_goal);
+  EXPECT_EQ(t.states.back(), g.nodes[d.goal_node()].id);
+  EXPECT_EQ(t.note, "");
   ASSERT_EQ(t.features.size(), d.feature_dim());
   const bool all_reported = d.feature_dim() == d.terrain_set().size() + 1;
   if (all_reported) {
@@ -104,18 +110,55 @@ TEST(NavigationDomain, ExposesTheUserStudyFeaturesAndSixStretches) {
               ElementsAre("length", "paved", "grass", "asphalt", "concrete", "brick"));
 }
 
-TEST(NavigationDomain, DefaultStartAndGoalAreDeterministicAndFarApart) {
+// The 2-core of the street graph by peeling, written independently of the
+// domain's: node indices with at least two distinct neighbours left.
+std::vector<int> TwoCoreOf(const StreetGraph& g) {
+  std::vector<std::set<int>> neighbours(g.num_nodes());
+  for (const StreetEdge& e : g.edges) {
+    neighbours[e.from].insert(e.to);
+    neighbours[e.to].insert(e.from);
+  }
+  for (bool peeled = true; peeled;) {
+    peeled = false;
+    for (int v = 0; v < g.num_nodes(); ++v) {
+      if (neighbours[v].size() != 1) continue;
+      neighbours[*neighbours[v].begin()].erase(v);
+      neighbours[v].clear();
+      peeled = true;
+    }
+  }
+  std::vector<int> core;
+  for (int v = 0; v < g.num_nodes(); ++v)
+    if (!neighbours[v].empty()) core.push_back(v);
+  return core;
+}
+
+// Defaults: the 2-core intersection farthest from the centre of all
+// intersections, and the 2-core intersection farthest from it.
+TEST(NavigationDomain, DefaultStartAndGoalAreDeterministicAndFarApartInTheTwoCore) {
   const NavigationDomain& d = DefaultDomain();
   const StreetGraph& g = d.graph();
-  EXPECT_EQ(g.nodes[d.start_node()].id, 429454715);
-  EXPECT_EQ(g.nodes[d.goal_node()].id, 420944486);
-  double diameter = 0.0;
-  for (const StreetNode& a : g.nodes)
-    for (const StreetNode& b : g.nodes) diameter = std::max(diameter, HaversineMeters(a.position, b.position));
-  EXPECT_GE(HaversineMeters(g.nodes[d.start_node()].position, g.nodes[d.goal_node()].position), diameter / 2);
-  EXPECT_EQ(d.default_shortest_path().size(), 9u);
-  EXPECT_EQ(d.horizon(), 18);  // 2 × the 9 hops
-  EXPECT_NEAR(d.length_scale_m(), 2281.1, 0.1);
+  const std::vector<int> core = TwoCoreOf(g);
+  EXPECT_EQ(core.size(), 35u);  // West Oakland: 14 of 49 intersections are dead-end chains
+  LatLon centre;
+  for (const StreetNode& n : g.nodes) {
+    centre.lat += n.position.lat / g.num_nodes();
+    centre.lon += n.position.lon / g.num_nodes();
+  }
+  double from_centre = 0.0, from_start = 0.0;
+  for (int v : core) {
+    from_centre = std::max(from_centre, HaversineMeters(centre, g.nodes[v].position));
+    from_start = std::max(from_start, HaversineMeters(g.nodes[d.start_node()].position, g.nodes[v].position));
+  }
+  EXPECT_TRUE(std::count(core.begin(), core.end(), d.start_node()));
+  EXPECT_TRUE(std::count(core.begin(), core.end(), d.goal_node()));
+  EXPECT_DOUBLE_EQ(HaversineMeters(centre, g.nodes[d.start_node()].position), from_centre);
+  EXPECT_DOUBLE_EQ(HaversineMeters(g.nodes[d.start_node()].position, g.nodes[d.goal_node()].position), from_start);
+  EXPECT_EQ(g.nodes[d.start_node()].id, 667607484);
+  EXPECT_EQ(g.nodes[d.goal_node()].id, 53055513);
+  EXPECT_EQ(d.default_shortest_path().size(), 12u);
+  EXPECT_NEAR(d.length_scale_m(), 614.8, 0.1);
+  EXPECT_NEAR(d.max_length_m(), 1.2 * d.length_scale_m(), 1e-9);
 }
 
 TEST(NavigationDomain, StartAndGoalByIdOrCoordinates) {
@@ -129,10 +172,10 @@ TEST(NavigationDomain, StartAndGoalByIdOrCoordinates) {
   EXPECT_EQ(d.goal_node(), 40);
   EXPECT_EQ(d.graph().nodes[d.start_node()].id, g.nodes[3].id);
 
-  options.goal.reset();  // only the start: the goal is the node farthest from it
+  options.goal.reset();  // only the start: the goal is the 2-core node farthest from it
   const NavigationDomain only_start(options);
   double farthest = 0.0;
-  for (const StreetNode& n : g.nodes) farthest = std::max(farthest, HaversineMeters(n.position, g.nodes[3].position));
+  for (int v : TwoCoreOf(g)) farthest = std::max(farthest, HaversineMeters(g.nodes[v].position, g.nodes[3].position));
   EXPECT_DOUBLE_EQ(HaversineMeters(g.nodes[only_start.goal_node()].position, g.nodes[3].position), farthest);
 
   options.goal = NodeSpec::Id(12345);
@@ -158,17 +201,14 @@ TEST(NavigationDomain, RejectsBadOptions) {
   options.num_segments = 0;
   expect_bad(options);
   options = {};
-  options.num_segments = 10;  // the shortest path has 9 segments
+  options.num_segments = 13;  // the shortest path has 12 segments
   expect_bad(options);
   options = {};
-  options.gamma = 0.0;
-  expect_bad(options);
-  options = {};
-  options.horizon = -1;
-  expect_bad(options);
-  options = {};
-  options.horizon_factor = 0.5;
-  expect_bad(options);
+  for (double factor : {0.99, 101.0, std::numeric_limits<double>::quiet_NaN()}) {
+    options = {};
+    options.max_length_factor = factor;
+    expect_bad(options);
+  }
   options = {};
   options.terrain_set.types.clear();
   expect_bad(options);
@@ -287,7 +327,8 @@ void ExpectAsphaltAvoided(const NavigationDomain& d, bool alternative_must_exist
   std::vector<double> cost = d.EdgeRewards(*env, w);
   for (double& c : cost) c = -c;
   const Trajectory best = d.RouteTrajectory(*env, ShortestPathEdges(d.graph(), cost, d.start_node(), d.goal_node()));
-  const bool alternative = best.features[1 + asphalt] < shortest_asphalt - 1e-9;
+  const bool alternative = best.features[1 + asphalt] < shortest_asphalt - 1e-9 &&
+                           best.features[0] * d.length_unit_m() <= d.max_length_m();
   if (alternative_must_exist) {
     ASSERT_TRUE(alternative);
   }
@@ -305,13 +346,78 @@ void ExpectAsphaltAvoided(const NavigationDomain& d, bool alternative_must_exist
 }
 
 TEST(NavigationDomain, PenalisingAsphaltAvoidsIt) {
-  ExpectAsphaltAvoided(DefaultDomain(), /*alternative_must_exist=*/true);
+  ExpectAsphaltAvoided(DefaultDomain(), /*alternative_must_exist=*/false);
   ExpectAsphaltAvoided(NavigationDomain(SmallCity(), Defaults()), true);
   const std::string path = testing::SharedMap("aguascalientes.osm.pbf");
   CRED_REQUIRE_MAP(path);
   NavigationDomain::Options options;
   options.map_path = path;
   ExpectAsphaltAvoided(NavigationDomain(options), false);
+}
+
+// Plan is the best simple route within the bound: brute force over all of
+// them on the default map, random θ and random unit w of any sign.
+TEST(NavigationDomain, PlansAreTheBestSimpleRoutesWithinTheBound) {
+  const NavigationDomain& d = DefaultDomain();
+  const StreetGraph& g = d.graph();
+  SplitMix64 rng(12);
+  int positive = 0;
+  for (int i = 0; i < 40; ++i) {
+    Eigen::VectorXd theta(d.parameter_space().dim()), w(d.feature_dim());
+    for (int k = 0; k < theta.size(); ++k) theta[k] = rng.Uniform();
+    for (int c = 0; c < w.size(); ++c) w[c] = rng.Normal();
+    w.normalize();
+    const auto env = d.MakeEnvironment(theta);
+    const std::vector<double> reward = d.EdgeRewards(*env, w);
+    positive += *std::max_element(reward.begin(), reward.end()) > 0.0;
+    double best = -std::numeric_limits<double>::infinity();
+    std::vector<char> visited(g.num_nodes(), 0);
+    std::function<void(int, double, double)> walk = [&](int v, double meters, double value) {
+      if (v == d.goal_node()) {
+        best = std::max(best, value);
+        return;
+      }
+      for (int e = g.out_offsets[v]; e < g.out_offsets[v + 1]; ++e) {
+        const int u = g.edges[e].to;
+        const double m = meters + g.segments[g.edges[e].segment].length_m;
+        if (visited[u] || m > d.max_length_m() * (1 + 1e-9)) continue;
+        visited[u] = 1;
+        walk(u, m, value + reward[e]);
+        visited[u] = 0;
+      }
+    };
+    visited[d.start_node()] = 1;
+    walk(d.start_node(), 0.0, 0.0);
+    const Trajectory plan = d.Plan(*env, w);
+    ExpectValidWalk(d, plan);
+    EXPECT_NEAR(w.dot(plan.features), best, 1e-9 * (1 + std::abs(best))) << "w = " << w.transpose();
+  }
+  EXPECT_GT(positive, 10);
+}
+
+// The default start and goal are in the 2-core: each has two distinct
+// neighbours that are not dead ends, so no route starts or ends on a stub.
+TEST(NavigationDomain, DefaultStartAndGoalAvoidDeadEnds) {
+  const std::string path = testing::SharedMap("aguascalientes.osm.pbf");
+  CRED_REQUIRE_MAP(path);
+  NavigationDomain::Options options;
+  options.map_path = path;
+  const NavigationDomain d(options);
+  const StreetGraph& g = d.graph();
+  for (int node : {d.start_node(), d.goal_node()}) {
+    std::set<int> neighbours;
+    for (int e = g.out_offsets[node]; e < g.out_offsets[node + 1]; ++e) neighbours.insert(g.edges[e].to);
+    EXPECT_GE(neighbours.size(), 2u) << "node " << g.nodes[node].id;
+  }
+  // The old default start (farthest from the centre over all intersections)
+  // ended a 1.4 km stub; the shortest route no longer begins with one.
+  const Trajectory shortest = d.RouteTrajectory(*d.MakeEnvironment(d.default_theta()), d.default_shortest_path());
+  for (size_t i = 1; i + 1 < shortest.states.size(); ++i) {
+    const int node = g.FindNode(shortest.states[i]);
+    std::set<int> neighbours;
+    for (int e = g.out_offsets[node]; e < g.out_offsets[node + 1]; ++e) neighbours.insert(g.edges[e].to);
+    EXPECT_GE(neighbours.size(), 2u);
+  }
 }
 
 TEST(NavigationDomain, TrajectoriesAreWalksWhoseTerrainsSumToTheLength) {
@@ -365,7 +471,7 @@ TEST(NavigationDomain, RejectsBadThetaWeightsAndEnvironments) {
   EXPECT_THROW(d.DrawSvg(Foreign(), {}), InvalidArgument);
 }
 
-TEST(NavigationDomain, RandomRolloutsAreSeededNonBacktrackingWalks) {
+TEST(NavigationDomain, RandomRolloutsAreSeededSimpleRoutes) {
   const NavigationDomain d(SmallCity(), Defaults());
   const auto env = d.MakeEnvironment(d.default_theta());
   const std::vector<Trajectory> a = d.RandomRollouts(*env, 20, 5);
@@ -380,13 +486,6 @@ TEST(NavigationDomain, RandomRolloutsAreSeededNonBacktrackingWalks) {
     EXPECT_EQ(a[i].states, b[i].states);
     differ += a[i].states != c[i].states;
     distinct.insert(a[i].states);
-    // The grid has no parallel streets, so a → b → a is a U-turn, allowed
-    // only at a dead end.
-    for (size_t j = 0; j + 2 < a[i].states.size(); ++j) {
-      if (a[i].states[j] != a[i].states[j + 2]) continue;
-      const int node = d.graph().FindNode(a[i].states[j + 1]);
-      EXPECT_EQ(d.graph().out_offsets[node + 1] - d.graph().out_offsets[node], 1);
-    }
   }
   EXPECT_GT(differ, 10);
   EXPECT_GT(distinct.size(), 15u);
@@ -400,16 +499,15 @@ TEST(NavigationDomain, EpsilonGreedyRollouts) {
   const Eigen::VectorXd w = d.user_study_weights();
   EXPECT_EQ(d.EpsilonGreedyRollout(*env, w, 0.0, 3).states, d.Plan(*env, w).states);
   EXPECT_EQ(d.EpsilonGreedyRollout(*env, w, 0.25, 3).states, d.EpsilonGreedyRollout(*env, w, 0.25, 3).states);
-  int differ = 0, reached = 0;
+  int differ = 0;
   for (uint64_t seed = 0; seed < 20; ++seed) {
     const Trajectory t = d.EpsilonGreedyRollout(*env, w, 0.25, seed);
     ExpectValidWalk(d, t);
     differ += t.states != d.Plan(*env, w).states;
-    reached += t.reached_goal;
   }
   EXPECT_GT(differ, 10);
-  // The greedy steps head back for the goal after a random one.
-  EXPECT_GT(reached, 10);
+  // Every rollout, also with only random steps, is a simple route to the goal.
+  for (uint64_t seed = 0; seed < 5; ++seed) ExpectValidWalk(d, d.EpsilonGreedyRollout(*env, w, 1.0, seed));
 }
 
 TEST(NavigationDomain, FeatureRangesCoverSampledTrajectories) {
