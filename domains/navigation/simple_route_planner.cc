@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <queue>
 #include <utility>
@@ -319,63 +318,68 @@ SimpleRoutePlanner::Route SimpleRoutePlanner::Search(const std::vector<double>& 
     }
   }
 
-  // Depth-first branch and bound (see the header).
-  std::vector<int> path;
-  int64_t expansions = 0;
+  // Depth-first branch and bound (see the header), recursive: a route has at
+  // most num_route_nodes() steps.
   struct Child {
     double bound;
     int edge;
   };
-  std::function<void(int, double, double)> dfs = [&](int v, double budget, double reward) {
-    ++expansions;
-    if (v == goal_) {
-      if (reward > best_reward + tolerance) {
-        best_reward = reward;
-        best.edges = path;
+  struct Dfs {
+    const SimpleRoutePlanner& planner;
+    const std::vector<double>& edge_rewards;
+    const decltype(upper_bound)& bound_to_goal;
+    const double tolerance;
+    std::vector<char>& visited;
+    Route& best;
+    double& best_reward;
+    std::vector<int> path;
+    std::vector<Child> children;  // a stack: each level's children after its parent's
+    int64_t expansions = 0;
+
+    void Visit(int v, double budget, double reward) {
+      ++expansions;
+      if (v == planner.goal_) {
+        if (reward > best_reward + tolerance) {
+          best_reward = reward;
+          best.edges = path;
+        }
+        return;
       }
-      return;
-    }
-    Child children[16];
-    std::vector<Child> many;
-    Child* list = children;
-    int count = 0;
-    const int degree = out_offsets_[v + 1] - out_offsets_[v];
-    if (degree > 16) {
-      many.resize(degree);
-      list = many.data();
-    }
-    for (int i = out_offsets_[v]; i < out_offsets_[v + 1]; ++i) {
-      const int e = out_edges_[i];
-      const int u = edge_to_[e];
-      if (visited[u]) continue;
-      const double left = budget - edge_length_[e];
-      if (!(to_goal_m_[u] <= left)) continue;
-      const double bound = reward + edge_rewards[e] + (u == goal_ ? 0.0 : upper_bound(u, left));
-      if (bound <= best_reward + tolerance) continue;
-      list[count++] = {bound, e};
-    }
-    std::sort(list, list + count, [](const Child& a, const Child& b) {
-      return a.bound > b.bound || (a.bound == b.bound && a.edge < b.edge);
-    });
-    for (int c = 0; c < count; ++c) {
-      if (list[c].bound <= best_reward + tolerance) break;  // sorted: the rest cannot beat it either
-      const int e = list[c].edge;
-      const int u = edge_to_[e];
-      visited[u] = 1;
-      path.push_back(e);
-      dfs(u, budget - edge_length_[e], reward + edge_rewards[e]);
-      path.pop_back();
-      visited[u] = 0;
+      const size_t first = children.size();
+      for (int i = planner.out_offsets_[v]; i < planner.out_offsets_[v + 1]; ++i) {
+        const int e = planner.out_edges_[i];
+        const int u = planner.edge_to_[e];
+        if (visited[u]) continue;
+        const double left = budget - planner.edge_length_[e];
+        if (!(planner.to_goal_m_[u] <= left)) continue;
+        const double bound = reward + edge_rewards[e] + (u == planner.goal_ ? 0.0 : bound_to_goal(u, left));
+        if (bound <= best_reward + tolerance) continue;
+        children.push_back({bound, e});
+      }
+      std::sort(children.begin() + first, children.end(), [](const Child& a, const Child& b) {
+        return a.bound > b.bound || (a.bound == b.bound && a.edge < b.edge);
+      });
+      for (size_t c = first; c < children.size(); ++c) {
+        if (children[c].bound <= best_reward + tolerance) break;  // sorted: the rest cannot beat it
+        const int e = children[c].edge;
+        const int u = planner.edge_to_[e];
+        visited[u] = 1;
+        path.push_back(e);
+        Visit(u, budget - planner.edge_length_[e], reward + edge_rewards[e]);
+        path.pop_back();
+        visited[u] = 0;
+      }
+      children.resize(first);
     }
   };
-  path = prefix.edges;
+  Dfs dfs{*this, edge_rewards, upper_bound, tolerance, visited, best, best_reward, prefix.edges, {}};
   double prefix_reward = 0.0;
   for (int e : prefix.edges) prefix_reward += edge_rewards[e];
   if (!best.edges.empty() || prefix.end == goal_) {
     best.edges.insert(best.edges.begin(), prefix.edges.begin(), prefix.edges.end());
   }
   best_reward += prefix_reward;
-  dfs(prefix.end, prefix.budget_m, prefix_reward);
+  dfs.Visit(prefix.end, prefix.budget_m, prefix_reward);
   CRED_CHECK_ARG(best_reward > -kInfinity,
                  "no simple route to the goal continues the route's first " << prefix.edges.size() << " edges");
   best.reward = 0.0;
@@ -384,7 +388,7 @@ SimpleRoutePlanner::Route SimpleRoutePlanner::Search(const std::vector<double>& 
     best.reward += edge_rewards[e];
     best.length_m += edge_length_[e];
   }
-  best.expansions = expansions;
+  best.expansions = dfs.expansions;
   return best;
 }
 
