@@ -21,11 +21,16 @@
 //   len(P) ≤ b has r(P) = λ·len(P) − Σ(λ·len − r) ≤ λ·b − D_λ(v), where
 //   D_λ(v) is the Dijkstra distance from v to the goal with those
 //   non-negative edge costs (again ignoring visited nodes). The bound is the
-//   minimum over a few λ, each one backward Dijkstra per solve.
+//   minimum over five λ, each one backward Dijkstra per solve.
 // * The first incumbent is the best of the shortest-path trees' routes (the
 //   shortest-length route and each D_λ's route) that fits the bound. When no
 //   edge has positive reward, D_0's route is the best route of any length,
 //   so if it fits the bound the search ends at the root.
+//
+// Being exact, the search takes time exponential in the worst case, and it
+// varies with the rewards by orders of magnitude: microseconds when no edge
+// pays, far more when many near-best routes must be ruled out (a grid city
+// corner to corner, a loose bound); docs/domain-navigation.md has figures.
 //
 // Children are tried best bound first; a route replaces the incumbent only
 // when its reward is higher by more than a relative 1e-12, so ties go to the
