@@ -11,10 +11,11 @@
 // length with the terrain distances.
 //
 // The unit sets how sharply the Boltzmann likelihood σ(β·wᵀΔΦ) separates
-// weights (scaling every feature by c is the same as β·c): with 50 m a walk
+// weights (scaling every feature by c is the same as β·c): with 50 m a route
 // one street segment longer (60 m median on the default map) is about one
-// unit longer, so wᵀΔΦ is O(1) for unit w. docs/navigation-experiment.md has
-// the measurements behind the default (with the shortest route, 2281 m, as
+// unit longer, so wᵀΔΦ is O(1) for unit w (median |wᵀΔΦ| between two plans
+// on the default map: 1.76). docs/navigation-experiment.md has the older
+// measurements behind the default (with the then shortest route, 2281 m, as
 // the unit, β = 1 beliefs stayed near r = 0.8).
 //
 // θ ∈ [0,1]^K: the default shortest path is cut into K consecutive stretches
