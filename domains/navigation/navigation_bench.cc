@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 
@@ -133,6 +134,27 @@ void BM_PlanAguascalientes(benchmark::State& state) {
   PlanLoop(state, domain, figures);
 }
 BENCHMARK(BM_PlanAguascalientes)->Unit(benchmark::kMillisecond);
+
+// The same map with other length bounds (the argument: max_length_factor in
+// percent), for how the exact search's time grows with the slack.
+void BM_PlanAguascalientesBound(benchmark::State& state) {
+  const std::string path = std::string(CRED_SOURCE_DIR) + "/../shared/data/osm/aguascalientes.osm.pbf";
+  if (!std::filesystem::exists(path)) {
+    state.SkipWithError(("map " + path + " is absent").c_str());
+    return;
+  }
+  static const StreetGraph graph = LoadStreetGraph(path);
+  static std::map<int64_t, std::pair<std::unique_ptr<NavigationDomain>, MapFigures>> domains;
+  auto& [domain, figures] = domains[state.range(0)];
+  if (!domain) {
+    NavigationDomain::Options options;
+    options.max_length_factor = state.range(0) / 100.0;
+    domain = std::make_unique<NavigationDomain>(graph, options);
+    figures = Measure(*domain, false);
+  }
+  PlanLoop(state, *domain, figures);
+}
+BENCHMARK(BM_PlanAguascalientesBound)->Arg(115)->Arg(125)->Arg(130)->Unit(benchmark::kMillisecond);
 
 void BM_PlanSyntheticCity10k(benchmark::State& state) {
   static const NavigationDomain domain(
