@@ -34,7 +34,9 @@ TEST_F(TrajectoryAccuracyTest, ScoresRealRoutesOfTheDomain) {
   const double shortest = navigation.length_scale_m() / navigation.length_unit_m();
   for (Eigen::Index i = 0; i < accuracy.features().rows(); ++i) {
     EXPECT_GT(accuracy.features()(i, 0), 0.0) << "trajectory " << i;
-    if (i % 7 < 5) EXPECT_GE(accuracy.features()(i, 0), shortest - 1e-9) << "plan " << i;
+    if (i % 7 < 5) {
+      EXPECT_GE(accuracy.features()(i, 0), shortest - 1e-9) << "plan " << i;
+    }
   }
   // The same options give the same trajectories.
   EXPECT_EQ(TrajectoryAccuracy(*domain_, options).features(), accuracy.features());
