@@ -75,21 +75,39 @@ LanderRollout RunLanderRollout(const LunarLanderSimulator::Options& sim_options,
 
 LanderAction LandingController::Act(const LunarLanderSimulator& sim) const {
   if (sim.leg_contact(0) || sim.leg_contact(1)) return {};  // down: let the legs take it
+  using C = LanderConstants;
   const Eigen::Vector2d x = sim.position(), v = sim.velocity();
   const double dx = x.x() - pad_centre_;
-  const double height = x.y() - LanderConstants::kTouchdownY;
-  const double turn = std::max(p_.turn_height, 1e-3);
-  const double x_ref = p_.offset * std::clamp(height / turn, 0.0, 1.0);
-  // Near the ground, creep over the pad and kill the drift the legs cannot take.
+  const double height = x.y() - C::kTouchdownY;
+  // Hold the offset until the height left, at the descent speed, is what the
+  // way back at kReturnSpeed needs (with a margin); then glide to the
+  // touchdown point, reaching it kSettleHeight above the pad.
+  constexpr double kReturnSpeed = 2.0, kSettleHeight = 1.0;
+  const double back = std::abs(p_.offset - p_.touchdown_offset);
+  const double return_height = kSettleHeight + 0.5 + 1.3 * std::max(p_.descent_speed, 0.3) * back / kReturnSpeed;
+  const double glide = std::clamp((height - kSettleHeight) / (return_height - kSettleHeight), 0.0, 1.0);
+  const double x_ref = p_.touchdown_offset + (p_.offset - p_.touchdown_offset) * glide;
+  // Near the ground, creep and kill the drift the legs cannot take.
   const bool low = height < 2.0;
-  const double vx_limit = low ? 0.5 : 2.5;
-  const double vx_ref = std::clamp(-0.6 * (dx - x_ref), -vx_limit, vx_limit);
-  // A positive tilt points the main engine's thrust towards −x.
-  const double tilt_limit = height < 0.5 ? 0.1 : (low ? 0.3 : 0.45);
-  const double angle_ref = std::clamp(0.35 * (v.x() - vx_ref), -tilt_limit, tilt_limit);
-  double vy_ref = -(p_.descent_speed + p_.descent_gain * std::max(height, 0.0));
+  const double vx_limit = low ? 0.5 : 3.0;
+  const double vx_ref = std::clamp(-0.8 * (dx - x_ref), -vx_limit, vx_limit);
+  // A positive tilt points the main engine's thrust towards −x; the planner
+  // simulates the wind, so its controller may cancel the wind it knows.
+  const double tilt_limit = height < 0.5 ? 0.1 : (low ? 0.3 : 0.5);
+  const double wind_tilt = std::atan(sim.last_wind_force() / (sim.mass() * -C::kGravity));
+  const double angle_ref = std::clamp(wind_tilt + 0.35 * (v.x() - vx_ref), -tilt_limit, tilt_limit);
+  // Descend at the set speed, braking at 1.2 m/s² to touch down at 0.3 m/s.
+  double vy_ref = -std::min(p_.descent_speed, std::sqrt(0.3 * 0.3 + 2.0 * 1.2 * std::max(height, 0.0)));
+  // Ground higher than the pad between here and the pad: keep the legs 1.5 m above it.
+  const LanderTerrain& t = sim.terrain();
+  const double span_lo = std::min(x.x(), pad_centre_) - 1.0, span_hi = std::max(x.x(), pad_centre_) + 1.0;
+  double top = t.helipad_y;
+  for (int i = 0; i < C::kChunks; ++i)
+    if (t.x[i] >= span_lo && t.x[i] <= span_hi) top = std::max(top, t.y[i]);
+  const double clearance = x.y() - C::kLegDown - top;
+  if (top > t.helipad_y + 1e-6 && clearance < 1.5) vy_ref = std::max(vy_ref, 0.5 * (1.5 - clearance));
   // Not over the pad yet, or drifting, near the ground: hold height until not.
-  if (low && (std::abs(dx) > 1.2 || std::abs(v.x()) > 0.6)) vy_ref = std::max(vy_ref, -0.2);
+  if (low && (std::abs(dx) > 1.4 || std::abs(v.x()) > 0.6)) vy_ref = std::max(vy_ref, -0.2);
   LanderAction a;
   // Hover needs about 57 % power, i.e. main ≈ 0.14; tilt needs more.
   a.main = 0.14 / std::max(std::cos(sim.angle()), 0.5) + 2.5 * (vy_ref - v.y());

@@ -64,25 +64,30 @@ struct LanderRollout {
 LanderRollout RunLanderRollout(const LunarLanderSimulator::Options& sim_options, const LanderPolicy& policy,
                                const LanderRolloutOptions& options);
 
-// A PD landing controller with four free parameters (the planner's search
-// space): it tracks a reference x that starts `offset` metres beside the pad
-// and glides to the pad centre below `turn_height`, by tilting the main
-// engine's thrust (side engines hold the tilt), and throttles for a descent
-// rate of descent_speed + descent_gain·height. Engines are cut once a leg is
-// down. Stateless, so one controller serves any number of threads.
+// A set-point landing controller with three free parameters (the planner's
+// search space), each steering one feature directly so the features vary
+// smoothly with them: it descends at `descent_speed` (braking before the
+// pad so the legs touch at 0.3 m/s), holds `offset` metres beside the pad
+// while there is height to spare for the way back, and glides to
+// `touchdown_offset` on the pad. It tilts the main engine's thrust (side
+// engines hold the tilt) with a feed-forward against the simulator's wind,
+// climbs over terrain higher than the pad between it and the pad, and cuts
+// the engines once a leg is down. Stateless, so one controller serves any
+// number of threads.
 class LandingController {
  public:
   struct Params {
-    double offset = 0.0;         // m beside the pad centre, + right
-    double turn_height = 5.0;    // m above touchdown where the glide to the pad starts
-    double descent_speed = 1.0;  // m/s at touchdown
-    double descent_gain = 0.3;   // 1/s, extra descent rate per metre of height
-    Eigen::Vector4d ToVector() const { return {offset, turn_height, descent_speed, descent_gain}; }
-    static Params FromVector(const Eigen::Vector4d& v) { return {v[0], v[1], v[2], v[3]}; }
+    double descent_speed = 1.5;     // m/s, held from the start down to the braking height
+    double offset = 0.0;            // m beside the pad centre on the way down, + right
+    double touchdown_offset = 0.0;  // m from the pad centre where the legs come down
+    Eigen::Vector3d ToVector() const { return {descent_speed, offset, touchdown_offset}; }
+    static Params FromVector(const Eigen::Vector3d& v) { return {v[0], v[1], v[2]}; }
   };
-  // The box the planner searches.
-  static Eigen::Vector4d LowerBounds() { return {-6.0, 1.0, 0.3, 0.1}; }
-  static Eigen::Vector4d UpperBounds() { return {6.0, 10.0, 0.9, 0.8}; }
+  // The box the planner searches: slower than 0.8 m/s runs into the
+  // 1000-step limit, faster than 4 m/s cannot brake in time; the touchdown
+  // stays 0.8 m inside the 4 m pad.
+  static Eigen::Vector3d LowerBounds() { return {0.8, -6.0, -1.2}; }
+  static Eigen::Vector3d UpperBounds() { return {4.0, 6.0, 1.2}; }
 
   LandingController(const Params& params, double pad_centre) : p_(params), pad_centre_(pad_centre) {}
   LanderAction Act(const LunarLanderSimulator& sim) const;

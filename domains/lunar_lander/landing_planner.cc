@@ -20,7 +20,7 @@ double Normal(uint64_t a, uint64_t b) {
 }
 
 struct Candidate {
-  Eigen::Vector4d x;
+  Eigen::Vector3d x;
   double score = 0.0;
   bool landed = false;
 };
@@ -46,13 +46,26 @@ LandingPlanner::LandingPlanner(const Options& options) : options_(options) {
   CRED_CHECK_ARG(o.replay_candidates >= 1, "replay_candidates = " << o.replay_candidates << " must be >= 1");
   CRED_CHECK_ARG(std::isfinite(o.failure_penalty) && o.failure_penalty >= 0.0,
                  "failure_penalty = " << o.failure_penalty << " must be >= 0");
+  CRED_CHECK_ARG(o.envelope_centre.allFinite() && o.envelope_radii.allFinite() && (o.envelope_radii.array() > 0.0).all(),
+                 "envelope centre [" << o.envelope_centre.transpose() << "] and radii [" << o.envelope_radii.transpose()
+                                     << "] must be finite, the radii > 0");
+  CRED_CHECK_ARG(std::isfinite(o.envelope_penalty) && o.envelope_penalty >= 0.0,
+                 "envelope_penalty = " << o.envelope_penalty << " must be >= 0");
+}
+
+Eigen::Vector2d EnvelopeTarget(const LandingPlanner::Options& options, const Eigen::Vector2d& w) {
+  // argmax wᵀ(c + Rz) over ‖z‖ ≤ 1 is z = Rw / ‖Rw‖.
+  const Eigen::Vector2d rw = options.envelope_radii.cwiseProduct(w);
+  const double n = rw.norm();
+  if (!(n > 1e-12)) return options.envelope_centre;
+  return options.envelope_centre + options.envelope_radii.cwiseProduct(rw / n);
 }
 
 LandingPlanner::Summary LandingPlanner::Plan(const LunarLanderSimulator::Options& sim,
                                              const Eigen::Vector2d& w) const {
   CRED_CHECK_ARG(w.allFinite(), "w = [" << w.transpose() << "] is not finite");
   const Options& o = options_;
-  const Eigen::Vector4d lo = LandingController::LowerBounds(), hi = LandingController::UpperBounds();
+  const Eigen::Vector3d lo = LandingController::LowerBounds(), hi = LandingController::UpperBounds();
   LunarLanderSimulator::Options search = sim;
   search.velocity_iterations = o.search_velocity_iterations;
   search.position_iterations = o.search_position_iterations;
@@ -61,22 +74,31 @@ LandingPlanner::Summary LandingPlanner::Plan(const LunarLanderSimulator::Options
   search_rollout.record_path = false;
 
   Summary summary;
-  auto evaluate = [&](const Eigen::Vector4d& x) {
+  auto score = [&](const Eigen::Vector2d& features) {
+    const double outside = ((features - o.envelope_centre).cwiseQuotient(o.envelope_radii)).norm() - 1.0;
+    return w.dot(features) - o.envelope_penalty * std::max(outside, 0.0);
+  };
+  auto evaluate = [&](const Eigen::Vector3d& x) {
     const LanderRollout r = FlyController(search, LandingController::Params::FromVector(x), search_rollout);
     ++summary.search_rollouts;
     summary.search_steps += r.steps;
-    Candidate c{x, w.dot(r.features), r.soft_touchdown};
+    Candidate c{x, score(r.features), r.soft_touchdown};
     if (!c.landed) c.score -= o.failure_penalty + std::abs(r.final_offset) + r.touchdown_velocity.norm();
     return c;
   };
 
-  // Warm start: lean to the side and speed w favours, from a middling profile.
-  const double norm = w.norm();
-  const Eigen::Vector2d u = norm > 1e-12 ? Eigen::Vector2d(w / norm) : Eigen::Vector2d::Zero();
-  Eigen::Vector4d mean(4.5 * u[1], 6.0, 1.2 + 0.8 * u[0], 0.35 + 0.25 * u[0]);
+  // Warm start: the set-points that roughly give the envelope's best feature
+  // vector for w. In light wind the mean descent speed is about 0.8 of the
+  // set speed (the start and the braking are slower) and the mean offset
+  // about half the held one (the way out and back); the search corrects the
+  // rest.
+  const Eigen::Vector2d target = EnvelopeTarget(o, w);
+  const double target_offset = target[1] * kLanderOffsetScale;
+  Eigen::Vector3d mean(target[0] * kLanderSpeedScale / 0.8, target_offset / 0.5,
+                       std::clamp(target_offset, -1.0, 1.0));
   mean = mean.cwiseMax(lo).cwiseMin(hi);
-  Eigen::Vector4d sigma = (hi - lo) / 4.0;
-  const Eigen::Vector4d sigma_floor = (hi - lo) * 0.01;
+  Eigen::Vector3d sigma = (hi - lo) / 8.0;
+  const Eigen::Vector3d sigma_floor = (hi - lo) * 0.01;
 
   std::vector<Candidate> history;
   std::vector<double> best_by_iteration;
@@ -84,10 +106,10 @@ LandingPlanner::Summary LandingPlanner::Plan(const LunarLanderSimulator::Options
   for (int it = 0; it < o.iterations; ++it) {
     std::vector<Candidate> population;
     for (int k = 0; k < o.population; ++k) {
-      Eigen::Vector4d x = mean;
-      if (k > 0 || it > 0) {  // the first iteration tries the warm start itself
+      Eigen::Vector3d x = mean;
+      if (k > 0) {  // every iteration tries its mean itself
         const uint64_t s = DeriveSeed(DeriveSeed(o.seed, static_cast<uint64_t>(it)), static_cast<uint64_t>(k));
-        for (int j = 0; j < 4; ++j)
+        for (int j = 0; j < 3; ++j)
           x[j] += sigma[j] * Normal(DeriveSeed(s, 2 * j), DeriveSeed(s, 2 * j + 1));
         x = x.cwiseMax(lo).cwiseMin(hi);
       }
@@ -97,7 +119,7 @@ LandingPlanner::Summary LandingPlanner::Plan(const LunarLanderSimulator::Options
               [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
     mean.setZero();
     for (int e = 0; e < o.elites; ++e) mean += population[e].x / o.elites;
-    Eigen::Vector4d var = Eigen::Vector4d::Zero();
+    Eigen::Vector3d var = Eigen::Vector3d::Zero();
     for (int e = 0; e < o.elites; ++e) var += (population[e].x - mean).cwiseAbs2() / o.elites;
     sigma = var.cwiseSqrt().cwiseMax(sigma_floor);
     history.insert(history.end(), population.begin(), population.end());
@@ -107,15 +129,17 @@ LandingPlanner::Summary LandingPlanner::Plan(const LunarLanderSimulator::Options
     if (it >= 2 && best - best_by_iteration[it - 2] < o.tolerance) break;
   }
 
-  // Replay the best distinct candidates (landed ones first) at full fidelity.
+  // Replay the best distinct candidates (soft touchdowns first) at full
+  // fidelity; the first that lands is the plan (up to the first touchdown
+  // the two solver settings fly alike, so its features are the search's).
   std::stable_sort(history.begin(), history.end(), [](const Candidate& a, const Candidate& b) {
     if (a.landed != b.landed) return a.landed;
     return a.score > b.score;
   });
-  std::vector<Eigen::Vector4d> replayed;
+  std::vector<Eigen::Vector3d> replayed;
   for (const Candidate& c : history) {
     if (static_cast<int>(replayed.size()) >= o.replay_candidates) break;
-    if (std::any_of(replayed.begin(), replayed.end(), [&](const Eigen::Vector4d& x) { return (x - c.x).norm() < 1e-9; }))
+    if (std::any_of(replayed.begin(), replayed.end(), [&](const Eigen::Vector3d& x) { return (x - c.x).norm() < 1e-9; }))
       continue;
     replayed.push_back(c.x);
     const LandingController::Params params = LandingController::Params::FromVector(c.x);
