@@ -89,7 +89,7 @@ LanderAction LandingController::Act(const LunarLanderSimulator& sim) const {
   const double x_ref = p_.touchdown_offset + (p_.offset - p_.touchdown_offset) * glide;
   // Near the ground, creep and kill the drift the legs cannot take.
   const bool low = height < 2.0;
-  const double vx_limit = low ? 0.5 : 3.0;
+  const double vx_limit = low ? 0.3 : 3.0;
   const double vx_ref = std::clamp(-0.8 * (dx - x_ref), -vx_limit, vx_limit);
   // A positive tilt points the main engine's thrust towards −x; the planner
   // simulates the wind, so its controller may cancel the wind it knows.

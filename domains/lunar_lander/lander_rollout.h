@@ -85,9 +85,9 @@ class LandingController {
   };
   // The box the planner searches: slower than 0.8 m/s runs into the
   // 1000-step limit, faster than 4 m/s cannot brake in time; the touchdown
-  // stays 0.8 m inside the 4 m pad.
-  static Eigen::Vector3d LowerBounds() { return {0.8, -6.0, -1.2}; }
-  static Eigen::Vector3d UpperBounds() { return {4.0, 6.0, 1.2}; }
+  // stays 1.2 m inside the 4 m pad (nearer its edge, a landing may slide off).
+  static Eigen::Vector3d LowerBounds() { return {0.8, -6.0, -0.8}; }
+  static Eigen::Vector3d UpperBounds() { return {4.0, 6.0, 0.8}; }
 
   LandingController(const Params& params, double pad_centre) : p_(params), pad_centre_(pad_centre) {}
   LanderAction Act(const LunarLanderSimulator& sim) const;

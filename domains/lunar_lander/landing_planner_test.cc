@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include "common/check.h"
 #include "common/seed.h"
@@ -29,7 +30,9 @@ TEST(LandingPlanner, LandsOnThePadInAtLeastNinetyPercentOfSeededCasesAcrossWindP
       ++cases;
       landed += s.rollout.landed;
       if (!s.rollout.landed) std::printf(  // which cases fail, to tune the controller
-          "seed %lu wind %.0f: %s score %.2f it %d replays %d p %.2f %.2f %.2f %.2f\n", static_cast<unsigned long>(seed), wind, s.rollout.note.c_str(), s.score, s.iterations, s.replays, s.params.offset, s.params.turn_height, s.params.descent_speed, s.params.descent_gain);
+          "seed %lu wind %.0f: %s score %.2f it %d replays %d p %.2f %.2f %.2f\n", static_cast<unsigned long>(seed), wind,
+          s.rollout.note.c_str(), s.score, s.iterations, s.replays, s.params.descent_speed, s.params.offset,
+          s.params.touchdown_offset);
     }
   }
   EXPECT_GE(landed, 0.9 * cases) << landed << " of " << cases;
@@ -55,6 +58,59 @@ TEST(LandingPlanner, TradesDescentSpeedAsAsked) {
   EXPECT_GT(fast.rollout.features[0], slow.rollout.features[0] + 0.2);
 }
 
+// The plans for w around the unit circle move with w's direction: distinct,
+// in small steps, each aimed where its w points on the envelope, and each
+// scoring under its own w at least as well as the other plans do (within a
+// small tolerance) — what makes counterfactual queries for different w
+// informative. Under a pure wᵀΦ objective the plans fell into three kinds.
+TEST(LandingPlanner, PlansMoveContinuouslyWithTheDirectionOfW) {
+  const LandingPlanner planner(LandingPlanner::Options{});
+  const LandingPlanner::Options& o = planner.options();
+  constexpr int kDirections = 12;
+  for (double wind : {2.0, 8.0}) {
+    std::vector<Eigen::Vector2d> w, phi;
+    for (int i = 0; i < kDirections; ++i) {
+      const double a = 6.283185307179586 * i / kDirections;
+      w.emplace_back(std::cos(a), std::sin(a));
+      const LandingPlanner::Summary s = planner.Plan(World(1, wind), w.back());
+      EXPECT_TRUE(s.rollout.landed) << "wind " << wind << " direction " << i << ": " << s.rollout.note;
+      phi.push_back(s.rollout.features);
+    }
+    int aimed = 0, optimal_pairs = 0;
+    for (int i = 0; i < kDirections; ++i) {
+      const Eigen::Vector2d& next = phi[(i + 1) % kDirections];
+      // Neighbours 30° apart: distinct, and no jump across the envelope
+      // (its circumference is about 2.2, so a step is about 0.18).
+      EXPECT_GT((next - phi[i]).norm(), 0.02) << "wind " << wind << " directions " << i << ", " << i + 1;
+      EXPECT_LT((next - phi[i]).norm(), 0.45) << "wind " << wind << " directions " << i << ", " << i + 1;
+      // Aimed: the plan's direction from the envelope's centre is within
+      // 45° of its target's.
+      const Eigen::Vector2d z = (phi[i] - o.envelope_centre).cwiseQuotient(o.envelope_radii);
+      const Eigen::Vector2d target = (EnvelopeTarget(o, w[i]) - o.envelope_centre).cwiseQuotient(o.envelope_radii);
+      aimed += z.normalized().dot(target) > std::cos(0.785);
+      for (int j = 0; j < kDirections; ++j) optimal_pairs += w[i].dot(phi[i]) >= w[i].dot(phi[j]) - 0.03;
+    }
+    EXPECT_GE(aimed, kDirections - 1) << "wind " << wind;
+    EXPECT_GE(optimal_pairs, 0.9 * kDirections * kDirections) << "wind " << wind;
+  }
+}
+
+TEST(LandingPlanner, EnvelopeTargetMaximisesWOverTheEllipse) {
+  const LandingPlanner::Options o;
+  for (int i = 0; i < 16; ++i) {
+    const double a = 6.283185307179586 * i / 16;
+    const Eigen::Vector2d w(std::cos(a), std::sin(a));
+    const Eigen::Vector2d best = EnvelopeTarget(o, w);
+    EXPECT_NEAR(((best - o.envelope_centre).cwiseQuotient(o.envelope_radii)).norm(), 1.0, 1e-12);
+    for (int j = 0; j < 64; ++j) {
+      const double b = 6.283185307179586 * j / 64;
+      const Eigen::Vector2d other = o.envelope_centre + o.envelope_radii.cwiseProduct(Eigen::Vector2d(std::cos(b), std::sin(b)));
+      EXPECT_GE(w.dot(best), w.dot(other) - 1e-12);
+    }
+  }
+  EXPECT_EQ(EnvelopeTarget(o, Eigen::Vector2d::Zero()), o.envelope_centre);
+}
+
 TEST(LandingPlanner, IsAPureFunctionOfWorldAndWeights) {
   const LandingPlanner planner(LandingPlanner::Options{});
   const LandingPlanner::Summary a = planner.Plan(World(6, 12.0), {0.6, -0.8});
@@ -74,6 +130,9 @@ TEST(LandingPlanner, RejectsBadOptionsAndWeights) {
   o.iterations = 0;
   EXPECT_THROW(LandingPlanner{o}, InvalidArgument);
   const LandingPlanner planner(LandingPlanner::Options{});
+  o = {};
+  o.envelope_radii = {0.3, 0.0};
+  EXPECT_THROW(LandingPlanner{o}, InvalidArgument);
   EXPECT_THROW(planner.Plan(World(0, 5.0), {std::nan(""), 0.0}), InvalidArgument);
 }
 
