@@ -5,13 +5,14 @@
 // Features over the descent — the steps from the first one to the first leg
 // touchdown (or to the end of the episode if no leg ever touches):
 //   Φ₀ vertical_speed      = mean downward speed −v_y / kLanderSpeedScale
-//                            (2 m/s), about 0.5 for a cautious descent and
-//                            1.5 for a fast one;
+//                            (1 m/s), about 0.7 for a cautious descent and
+//                            2 for a fast one;
 //   Φ₁ horizontal_position = mean (x − pad centre) / kLanderOffsetScale (the
-//                            pad's width, 4 m), negative for an approach
-//                            from the left, within about ±1.
-// Scales are chosen so the features vary by O(1) between plans: preference
-// likelihoods σ(β wᵀΔΦ) then discriminate at the paper's β = 1.
+//                            pad's half-width, 2 m), negative for an
+//                            approach from the left, within about ±2.
+// Scales are chosen so the features of plans for different w differ by
+// about 1 (the planner's envelope spans 1.2 × 1.6): preference likelihoods
+// σ(β wᵀΔΦ) then discriminate at the paper's β = 1.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -23,8 +24,8 @@
 
 namespace cred {
 
-constexpr double kLanderSpeedScale = 2.0;   // m/s
-constexpr double kLanderOffsetScale = 4.0;  // m, the helipad's width
+constexpr double kLanderSpeedScale = 1.0;   // m/s
+constexpr double kLanderOffsetScale = 2.0;  // m, half the helipad's width
 
 // A policy: the action for the simulator's current state at step `step`.
 using LanderPolicy = std::function<LanderAction(const LunarLanderSimulator& sim, int step)>;

@@ -54,9 +54,9 @@ class LandingPlanner {
     // (lander_rollout.h), inscribed in what the controller reaches in light
     // wind. A candidate outside it loses envelope_penalty per unit of ‖z‖
     // beyond 1 (an exact penalty: more than any unit w gains there).
-    Eigen::Vector2d envelope_centre{0.65, 0.0};
-    Eigen::Vector2d envelope_radii{0.3, 0.4};
-    double envelope_penalty = 4.0;
+    Eigen::Vector2d envelope_centre{1.3, 0.0};
+    Eigen::Vector2d envelope_radii{0.6, 0.8};
+    double envelope_penalty = 2.0;
     uint64_t seed = 1;
   };
 

@@ -80,15 +80,15 @@ TEST(LandingPlanner, PlansMoveContinuouslyWithTheDirectionOfW) {
     for (int i = 0; i < kDirections; ++i) {
       const Eigen::Vector2d& next = phi[(i + 1) % kDirections];
       // Neighbours 30° apart: distinct, and no jump across the envelope
-      // (its circumference is about 2.2, so a step is about 0.18).
-      EXPECT_GT((next - phi[i]).norm(), 0.02) << "wind " << wind << " directions " << i << ", " << i + 1;
-      EXPECT_LT((next - phi[i]).norm(), 0.45) << "wind " << wind << " directions " << i << ", " << i + 1;
+      // (its circumference is about 4.4, so a step is about 0.37).
+      EXPECT_GT((next - phi[i]).norm(), 0.04) << "wind " << wind << " directions " << i << ", " << i + 1;
+      EXPECT_LT((next - phi[i]).norm(), 0.9) << "wind " << wind << " directions " << i << ", " << i + 1;
       // Aimed: the plan's direction from the envelope's centre is within
       // 45° of its target's.
       const Eigen::Vector2d z = (phi[i] - o.envelope_centre).cwiseQuotient(o.envelope_radii);
       const Eigen::Vector2d target = (EnvelopeTarget(o, w[i]) - o.envelope_centre).cwiseQuotient(o.envelope_radii);
       aimed += z.normalized().dot(target) > std::cos(0.785);
-      for (int j = 0; j < kDirections; ++j) optimal_pairs += w[i].dot(phi[i]) >= w[i].dot(phi[j]) - 0.03;
+      for (int j = 0; j < kDirections; ++j) optimal_pairs += w[i].dot(phi[i]) >= w[i].dot(phi[j]) - 0.06;
     }
     EXPECT_GE(aimed, kDirections - 1) << "wind " << wind;
     EXPECT_GE(optimal_pairs, 0.9 * kDirections * kDirections) << "wind " << wind;
