@@ -106,8 +106,9 @@ LanderAction LandingController::Act(const LunarLanderSimulator& sim) const {
     if (t.x[i] >= span_lo && t.x[i] <= span_hi) top = std::max(top, t.y[i]);
   const double clearance = x.y() - C::kLegDown - top;
   if (top > t.helipad_y + 1e-6 && clearance < 1.5) vy_ref = std::max(vy_ref, 0.5 * (1.5 - clearance));
-  // Not over the pad yet, or drifting, near the ground: hold height until not.
-  if (low && (std::abs(dx) > 1.2 || std::abs(v.x()) > 0.4)) vy_ref = std::max(vy_ref, 0.0);
+  // Not over the pad yet, or drifting, near the ground: hold height until
+  // not, or until the episode's time limit (1000 steps) is near.
+  if (low && (std::abs(dx) > 1.2 || std::abs(v.x()) > 0.4) && sim.steps() < 850) vy_ref = std::max(vy_ref, 0.0);
   LanderAction a;
   // Hover needs about 57 % power, i.e. main ≈ 0.14; tilt needs more.
   a.main = 0.14 / std::max(std::cos(sim.angle()), 0.5) + 2.5 * (vy_ref - v.y());

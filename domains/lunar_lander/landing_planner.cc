@@ -19,6 +19,8 @@ double Normal(uint64_t a, uint64_t b) {
   return std::sqrt(-2.0 * std::log(u)) * std::cos(6.283185307179586 * v);
 }
 
+constexpr double kSafeTouchdown = 1.1;  // m from the pad centre
+
 struct Candidate {
   Eigen::Vector3d x;
   double score = 0.0;
@@ -82,7 +84,13 @@ LandingPlanner::Summary LandingPlanner::Plan(const LunarLanderSimulator::Options
     const LanderRollout r = FlyController(search, LandingController::Params::FromVector(x), search_rollout);
     ++summary.search_rollouts;
     summary.search_steps += r.steps;
-    Candidate c{x, score(r.features), r.soft_touchdown};
+    // Stricter than soft_touchdown, which the search model's softer legs
+    // pass more easily: the legs come down about 0.9 m either side of the
+    // centre, so further out than kSafeTouchdown one may tip over the pad's
+    // edge and slide, and drift or tilt may put the body down at full fidelity.
+    const bool safe = r.soft_touchdown && std::abs(r.final_offset) < kSafeTouchdown &&
+                      std::abs(r.touchdown_velocity.x()) < 0.4 && std::abs(r.touchdown_angle) < 0.15;
+    Candidate c{x, score(r.features), safe};
     if (!c.landed) c.score -= o.failure_penalty + std::abs(r.final_offset) + r.touchdown_velocity.norm();
     return c;
   };
