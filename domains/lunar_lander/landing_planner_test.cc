@@ -72,7 +72,8 @@ TEST(LandingPlanner, PlansMoveContinuouslyWithTheDirectionOfW) {
     for (int i = 0; i < kDirections; ++i) {
       const double a = 6.283185307179586 * i / kDirections;
       w.emplace_back(std::cos(a), std::sin(a));
-      const LandingPlanner::Summary s = planner.Plan(World(1, wind), w.back());
+      // The domain's default world (seed 0).
+      const LandingPlanner::Summary s = planner.Plan(World(0, wind), w.back());
       EXPECT_TRUE(s.rollout.landed) << "wind " << wind << " direction " << i << ": " << s.rollout.note;
       phi.push_back(s.rollout.features);
     }
@@ -80,7 +81,7 @@ TEST(LandingPlanner, PlansMoveContinuouslyWithTheDirectionOfW) {
     for (int i = 0; i < kDirections; ++i) {
       const Eigen::Vector2d& next = phi[(i + 1) % kDirections];
       // Neighbours 30° apart: distinct, and no jump across the envelope
-      // (its circumference is about 4.4, so a step is about 0.37).
+      // (its circumference is about 4, so a step is about 0.33).
       EXPECT_GT((next - phi[i]).norm(), 0.04) << "wind " << wind << " directions " << i << ", " << i + 1;
       EXPECT_LT((next - phi[i]).norm(), 0.9) << "wind " << wind << " directions " << i << ", " << i + 1;
       // Aimed: the plan's direction from the envelope's centre is within
