@@ -5,14 +5,16 @@
 // Features over the descent — the steps from the first one to the first leg
 // touchdown (or to the end of the episode if no leg ever touches):
 //   Φ₀ vertical_speed      = mean downward speed −v_y / kLanderSpeedScale
-//                            (1 m/s), about 0.7 for a cautious descent and
-//                            2 for a fast one;
+//                            (0.5 m/s), about 1.4 for a cautious descent
+//                            and 4 for a fast one;
 //   Φ₁ horizontal_position = mean (x − pad centre) / kLanderOffsetScale (the
 //                            pad's half-width, 2 m), negative for an
 //                            approach from the left, within about ±2.
 // Scales are chosen so the features of plans for different w differ by
-// about 1 (the planner's envelope spans 1.2 × 1.6): preference likelihoods
-// σ(β wᵀΔΦ) then discriminate at the paper's β = 1.
+// about 1 and by as much in either feature (the planner's envelope spans
+// 1.8 × 1.6): preference likelihoods σ(β wᵀΔΦ) then discriminate at the
+// paper's β = 1, and queries that trade speed inform as much as those that
+// trade side.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -24,7 +26,7 @@
 
 namespace cred {
 
-constexpr double kLanderSpeedScale = 1.0;   // m/s
+constexpr double kLanderSpeedScale = 0.5;   // m/s
 constexpr double kLanderOffsetScale = 2.0;  // m, half the helipad's width
 
 // A policy: the action for the simulator's current state at step `step`.

@@ -52,11 +52,11 @@ class LandingPlanner {
     double failure_penalty = 10.0;
     // The envelope: features c + diag(r)·z with ‖z‖ ≤ 1, in feature units
     // (lander_rollout.h), inscribed in what the controller reaches in light
-    // wind (a far offset caps the mean speed near 1: the way out and back).
+    // wind (a far offset caps the mean speed near 1 m/s: the way out and back).
     // A candidate outside it loses envelope_penalty per unit of ‖z‖
     // beyond 1 (an exact penalty: more than any unit w gains there).
-    Eigen::Vector2d envelope_centre{1.15, 0.0};
-    Eigen::Vector2d envelope_radii{0.45, 0.8};
+    Eigen::Vector2d envelope_centre{2.3, 0.0};
+    Eigen::Vector2d envelope_radii{0.9, 0.8};
     double envelope_penalty = 2.0;
     uint64_t seed = 1;
   };
