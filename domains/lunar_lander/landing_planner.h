@@ -18,8 +18,9 @@
 //
 // Candidates are scored on a cheaper solver setting of the same simulator
 // up to the first touchdown, which must be soft (LanderRollout::
-// soft_touchdown); the best few are then replayed at Gymnasium's fidelity
-// and the best that lands there is the plan, so the returned trajectory is
+// soft_touchdown) and, stricter, within 1.1 m of the pad centre with little
+// drift and tilt; the best few are then replayed at Gymnasium's fidelity
+// and the first that lands there is the plan, so the returned trajectory is
 // exactly what the simulator does.
 //
 // Pure and thread-safe: every rollout has its own b2World and the sampler is
