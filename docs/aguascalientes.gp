@@ -1,0 +1,47 @@
+# Regenerate the figures from aguascalientes.dat: cd to this directory, gnuplot aguascalientes.gp
+set terminal pngcairo size 1650,500
+set output 'aguascalientes.png'
+set multiplot layout 1,3 title "Aguascalientes: reward accuracy, mean and 95 % confidence band across 10 users x 1 seed"
+set xlabel 'round'
+set ylabel 'accuracy (Pearson r)'
+set grid
+set xrange [1:20]
+set yrange [*:1]
+set key bottom right
+set xtics 2
+set format x '%.0f'
+set style fill transparent solid 0.2 noborder
+set title 'Baselines'
+plot 'aguascalientes.dat' index 2 using 1:3:4 with filledcurves lc rgb '#d62728' notitle, 'aguascalientes.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'CRED', \
+     'aguascalientes.dat' index 3 using 1:3:4 with filledcurves lc rgb '#2ca02c' notitle, 'aguascalientes.dat' index 3 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'RR'
+set title 'Ablations'
+plot 'aguascalientes.dat' index 2 using 1:3:4 with filledcurves lc rgb '#d62728' notitle, 'aguascalientes.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'CRED', \
+     'aguascalientes.dat' index 0 using 1:3:4 with filledcurves lc rgb '#1f77b4' notitle, 'aguascalientes.dat' index 0 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'CR'
+set title 'Domain randomisation'
+plot 'aguascalientes.dat' index 2 using 1:3:4 with filledcurves lc rgb '#d62728' notitle, 'aguascalientes.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'CRED', \
+     'aguascalientes.dat' index 4 using 1:3:4 with filledcurves lc rgb '#bcbd22' notitle, 'aguascalientes.dat' index 4 using 1:2 with lines lw 2 lc rgb '#bcbd22' title 'RR-DR', \
+     'aguascalientes.dat' index 1 using 1:3:4 with filledcurves lc rgb '#17becf' notitle, 'aguascalientes.dat' index 1 using 1:2 with lines lw 2 lc rgb '#17becf' title 'CR-DR'
+unset multiplot
+set terminal svg size 1650,500 dynamic
+set output 'aguascalientes.svg'
+set multiplot layout 1,3 title "Aguascalientes: reward accuracy, mean and 95 % confidence band across 10 users x 1 seed"
+set xlabel 'round'
+set ylabel 'accuracy (Pearson r)'
+set grid
+set xrange [1:20]
+set yrange [*:1]
+set key bottom right
+set xtics 2
+set format x '%.0f'
+set style fill transparent solid 0.2 noborder
+set title 'Baselines'
+plot 'aguascalientes.dat' index 2 using 1:3:4 with filledcurves lc rgb '#d62728' notitle, 'aguascalientes.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'CRED', \
+     'aguascalientes.dat' index 3 using 1:3:4 with filledcurves lc rgb '#2ca02c' notitle, 'aguascalientes.dat' index 3 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'RR'
+set title 'Ablations'
+plot 'aguascalientes.dat' index 2 using 1:3:4 with filledcurves lc rgb '#d62728' notitle, 'aguascalientes.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'CRED', \
+     'aguascalientes.dat' index 0 using 1:3:4 with filledcurves lc rgb '#1f77b4' notitle, 'aguascalientes.dat' index 0 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'CR'
+set title 'Domain randomisation'
+plot 'aguascalientes.dat' index 2 using 1:3:4 with filledcurves lc rgb '#d62728' notitle, 'aguascalientes.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'CRED', \
+     'aguascalientes.dat' index 4 using 1:3:4 with filledcurves lc rgb '#bcbd22' notitle, 'aguascalientes.dat' index 4 using 1:2 with lines lw 2 lc rgb '#bcbd22' title 'RR-DR', \
+     'aguascalientes.dat' index 1 using 1:3:4 with filledcurves lc rgb '#17becf' notitle, 'aguascalientes.dat' index 1 using 1:2 with lines lw 2 lc rgb '#17becf' title 'CR-DR'
+unset multiplot
