@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <utility>
@@ -506,9 +507,11 @@ void MigrateFromVersion1(sqlite3* db, const std::string& path) {
   transaction.Commit();
 }
 
-// Version 3 adds the answerer's response time and source to rounds; rounds
-// stored before have neither (NULL).
-void MigrateFromVersion2(sqlite3* db, const std::string& path) {
+// Moves a file of schema version `from` to from + 1 by adding `columns` to
+// rounds; rounds stored before have them NULL. Does nothing to a new database
+// or one of another version.
+void AddRoundColumns(sqlite3* db, const std::string& path, int from,
+                     std::initializer_list<const char*> columns) {
   {
     Statement table(db, path,
                     "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = "
@@ -517,7 +520,7 @@ void MigrateFromVersion2(sqlite3* db, const std::string& path) {
   }
   {
     Statement version(db, path, "SELECT version FROM schema_version");
-    if (!version.Step() || version.Int(0) != 2) return;
+    if (!version.Step() || version.Int(0) != from) return;
   }
   bool has_rounds = false;
   {
@@ -526,40 +529,23 @@ void MigrateFromVersion2(sqlite3* db, const std::string& path) {
     has_rounds = table.Step() && table.Int(0) > 0;
   }
   Transaction transaction(db, path);
-  if (has_rounds) {  // else the schema creates it with both columns
-    Exec(db, path, "ALTER TABLE rounds ADD COLUMN response_ms REAL");
-    Exec(db, path, "ALTER TABLE rounds ADD COLUMN answer_source TEXT");
+  if (has_rounds) {  // else the schema creates it with the columns
+    for (const char* column : columns) {
+      Exec(db, path, (std::string("ALTER TABLE rounds ADD COLUMN ") + column).c_str());
+    }
   }
-  Exec(db, path, "UPDATE schema_version SET version = 3");
+  Exec(db, path, ("UPDATE schema_version SET version = " + std::to_string(from + 1)).c_str());
   transaction.Commit();
 }
 
-// Version 4 adds the trajectory accuracy and the count of distinct candidates
-// to rounds; rounds stored before have neither (NULL).
+// Version 3 adds the answerer's response time and source to rounds.
+void MigrateFromVersion2(sqlite3* db, const std::string& path) {
+  AddRoundColumns(db, path, 2, {"response_ms REAL", "answer_source TEXT"});
+}
+
+// Version 4 adds the trajectory accuracy and the count of distinct candidates.
 void MigrateFromVersion3(sqlite3* db, const std::string& path) {
-  {
-    Statement table(db, path,
-                    "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = "
-                    "'schema_version'");
-    if (!table.Step() || table.Int(0) == 0) return;  // a new database
-  }
-  {
-    Statement version(db, path, "SELECT version FROM schema_version");
-    if (!version.Step() || version.Int(0) != 3) return;
-  }
-  bool has_rounds = false;
-  {
-    Statement table(db, path,
-                    "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'rounds'");
-    has_rounds = table.Step() && table.Int(0) > 0;
-  }
-  Transaction transaction(db, path);
-  if (has_rounds) {
-    Exec(db, path, "ALTER TABLE rounds ADD COLUMN trajectory_accuracy REAL");
-    Exec(db, path, "ALTER TABLE rounds ADD COLUMN distinct_candidates INTEGER");
-  }
-  Exec(db, path, "UPDATE schema_version SET version = 4");
-  transaction.Commit();
+  AddRoundColumns(db, path, 3, {"trajectory_accuracy REAL", "distinct_candidates INTEGER"});
 }
 
 }  // namespace
