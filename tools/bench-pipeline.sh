@@ -7,8 +7,9 @@
 #           private network namespace (needs root)
 # For memq and udpm the designer measures, within the run, how long it waited
 # for planner workers and how much of that the workers spent planning (the
-# longest plan of each batch); the rest is messaging, the figure the issue's
-# "messaging overhead under 10 % of a round" is about.
+# longest plan of each batch); the rest ("other") is messages in flight, plans
+# queued at busy workers and idle workers together (the workers do not report
+# their queueing yet, so these cannot be told apart).
 #
 #   tools/bench-pipeline.sh [--rounds N] [--seed S] [-- CRED_RUN_ARGS...]
 #
@@ -31,12 +32,12 @@ done
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-# "ms/round planning messaging share" from the summary lines of `cred run`.
+# "ms/round planning other share" from the summary lines of `cred run`.
 figures() {
   awk '/ms per round\)/ { sub(/.*\(/, ""); round = $1 }
-       /^Per round:/ { planning = $10; messaging = $14; share = $17; sub(/\(/, "", share) }
+       /^Per round:/ { planning = $10; other = $20; share = $29; sub(/\(/, "", share) }
        END { if (round == "") exit 1; print round, (planning == "" ? "-" : planning),
-             (messaging == "" ? "-" : messaging), (share == "" ? "-" : share) }'
+             (other == "" ? "-" : other), (share == "" ? "-" : share) }'
 }
 
 run_local() { "$bin/tools/cred" run --quiet --rounds "$rounds" --seed "$seed" --planner local \
@@ -49,11 +50,11 @@ run_udpm() {
     -- --quiet --rounds "$rounds" --seed "$seed" "${@:2}" 2>/dev/null | figures
 }
 
-printf '%-6s %7s %10s %12s %13s %10s\n' mode workers "ms/round" "planning ms" "messaging ms" "messaging"
+printf '%-6s %7s %10s %12s %10s %10s\n' mode workers "ms/round" "planning ms" "other ms" "other"
 for w in 1 2; do
   for mode in local memq udpm; do
-    if read -r round planning messaging share < <("run_$mode" "$w" "$@"); then
-      printf '%-6s %7d %10s %12s %13s %10s\n' "$mode" "$w" "$round" "$planning" "$messaging" "$share"
+    if read -r round planning other share < <("run_$mode" "$w" "$@"); then
+      printf '%-6s %7d %10s %12s %10s %10s\n' "$mode" "$w" "$round" "$planning" "$other" "$share"
     else
       printf '%-6s %7d %10s\n' "$mode" "$w" "failed"
     fi

@@ -293,15 +293,18 @@ int Run(const RunFlags& flags, TerminationWatch* termination_watch) {
   }
   std::printf("\n");
   if (!local && !summary.rounds.empty()) {
-    // Where the planner's time went: workers planning vs. messages in flight.
+    // Where the planner's time went. planning_ms is the longest single plan of
+    // each batch, so the rest is not only messages in flight: it is also the
+    // other plans a busy worker had queued and workers left idle by an uneven
+    // split. The workers do not report their queueing, so the two are one figure.
     const auto stats = remote.stats();
     const double n = static_cast<double>(summary.rounds.size());
-    const double messaging = std::max(0.0, stats.wait_ms - stats.planning_ms);
-    std::printf("Per round: %.1f ms waiting for planner workers = %.1f ms planning + %.1f ms "
-                "messaging (%.1f%% of a round); %lld requests, %lld re-assigned, %lld duplicate "
-                "results dropped\n",
-                stats.wait_ms / n, stats.planning_ms / n, messaging / n,
-                total_ms > 0 ? 100.0 * messaging / total_ms : 0.0,
+    const double other = std::max(0.0, stats.wait_ms - stats.planning_ms);
+    std::printf("Per round: %.1f ms waiting for planner workers = %.1f ms on the longest plan of "
+                "each batch + %.1f ms messages, queueing at busy workers and imbalance (%.1f%% of "
+                "a round); %lld requests, %lld re-assigned, %lld duplicate results dropped\n",
+                stats.wait_ms / n, stats.planning_ms / n, other / n,
+                total_ms > 0 ? 100.0 * other / total_ms : 0.0,
                 static_cast<long long>(stats.requests_sent), static_cast<long long>(stats.reassigned),
                 static_cast<long long>(stats.duplicates_dropped));
   }

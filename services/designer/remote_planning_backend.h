@@ -79,7 +79,8 @@ class RemotePlanningBackend : public PlanningBackend {
     int64_t results_received = 0;
     // Time inside Run(), and of it the workers' planning on the critical
     // path (per Run, the longest plan_ms of its requests: they run in
-    // parallel); the rest is messaging, queueing and re-assignment.
+    // parallel); the rest is messages in flight, plans queued behind others
+    // at a busy worker, idle workers and re-assignment.
     double wait_ms = 0.0;
     double planning_ms = 0.0;
   };
