@@ -216,6 +216,7 @@ class SessionStore {
   std::string CheckIntegrity() const;
 
  private:
+  friend class StudyStore;  // its tables share this file, connection and lock
   SessionStore(std::string path, sqlite3* db);
   CommitSummary InsertMessages(const std::vector<RawMessage>& raw);
 

@@ -236,6 +236,48 @@ std::vector<int> StudyPlan::ConditionOrder(int participant, int task) const {
   return order;
 }
 
+std::string StudyStepKindName(StudyStepPlan::Kind kind) {
+  switch (kind) {
+    case StudyStepPlan::Kind::kConsent: return "consent";
+    case StudyStepPlan::Kind::kInstructions: return "instructions";
+    case StudyStepPlan::Kind::kSession: return "session";
+    case StudyStepPlan::Kind::kQuestionnaire: return "questionnaire";
+    case StudyStepPlan::Kind::kEnd: return "end";
+  }
+  return "?";
+}
+
+StudyStepPlan::Kind StudyStepKindFromName(const std::string& name) {
+  for (const auto kind : {StudyStepPlan::Kind::kConsent, StudyStepPlan::Kind::kInstructions,
+                          StudyStepPlan::Kind::kSession, StudyStepPlan::Kind::kQuestionnaire,
+                          StudyStepPlan::Kind::kEnd}) {
+    if (StudyStepKindName(kind) == name) return kind;
+  }
+  CRED_CHECK_ARG(false, "unknown study step kind '" << name << "'");
+  return StudyStepPlan::Kind::kConsent;
+}
+
+std::vector<StudyStepPlan> StudyPlan::Steps(int participant) const {
+  using Kind = StudyStepPlan::Kind;
+  std::vector<StudyStepPlan> steps = {{Kind::kConsent, -1, -1}};
+  for (int t = 0; t < static_cast<int>(tasks.size()); ++t) {
+    steps.push_back({Kind::kInstructions, t, -1});
+    for (const int c : ConditionOrder(participant, t)) {
+      steps.push_back({Kind::kSession, t, c});
+      steps.push_back({Kind::kQuestionnaire, t, c});
+    }
+  }
+  steps.push_back({Kind::kEnd, -1, -1});
+  return steps;
+}
+
+uint64_t StudyPlan::SessionSeed(int participant, int task) const {
+  CRED_CHECK_ARG(participant >= 0, "participant index " << participant << " must be >= 0");
+  // Stream 2^32 + p keeps these apart from the random orders' streams.
+  return DeriveSeed(DeriveSeed(seed, (uint64_t{1} << 32) + static_cast<uint64_t>(participant)),
+                    static_cast<uint64_t>(task));
+}
+
 Eigen::VectorXd StudyPlan::InstructedWeights(int task,
                                              const std::vector<std::string>& feature_names) const {
   CRED_CHECK_ARG(task >= 0 && task < static_cast<int>(tasks.size()),

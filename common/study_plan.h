@@ -56,6 +56,20 @@ struct StudyQuestionnaire {
   std::string high_label = "strongly agree";
 };
 
+// One step of a participant's way through a study, in order: consent, then
+// per task its instructions and, per condition in the participant's order,
+// the condition's session (its queries) and the questionnaires; the end.
+struct StudyStepPlan {
+  enum class Kind { kConsent, kInstructions, kSession, kQuestionnaire, kEnd };
+  Kind kind = Kind::kConsent;
+  int task = -1;       // index into StudyPlan::tasks (instructions, session, questionnaire)
+  int condition = -1;  // index into StudyPlan::conditions (session, questionnaire)
+};
+// "consent", "instructions", "session", "questionnaire", "end".
+std::string StudyStepKindName(StudyStepPlan::Kind kind);
+// The inverse; InvalidArgument for another name.
+StudyStepPlan::Kind StudyStepKindFromName(const std::string& name);
+
 // The six NASA-TLX scales, in the order they are asked.
 const std::vector<std::string>& NasaTlxScales();
 
@@ -81,6 +95,14 @@ struct StudyPlan {
   // The order (indexes into conditions) in which participant p (0-based)
   // meets the conditions of task t.
   std::vector<int> ConditionOrder(int participant, int task) const;
+
+  // Participant p's steps (see StudyStepPlan), their conditions in ConditionOrder(p, t).
+  std::vector<StudyStepPlan> Steps(int participant) const;
+
+  // The seed of participant p's sessions of task t: one per task, shared by
+  // its conditions (as cred-experiment's methods share a user's seed), so
+  // the conditions start from the same belief samples.
+  uint64_t SessionSeed(int participant, int task) const;
 
   // Task t's instructed weights in the order of feature_names (the domain's),
   // scaled to unit length. Throws InvalidArgument when the names differ.
