@@ -75,6 +75,8 @@ StudyPlan StudyPlan::FromJson(const json& j) {
     where = "queries_per_condition";
     plan.queries_per_condition =
         GetInteger<int>(j.at("queries_per_condition"), "queries_per_condition");
+    where = "consent";
+    plan.consent = j.value("consent", plan.consent);
     where = "counterbalancing";
     const std::string counterbalancing = j.at("counterbalancing").get<std::string>();
     CRED_CHECK_ARG(counterbalancing == "latin-square" || counterbalancing == "random",
@@ -126,6 +128,7 @@ StudyPlan StudyPlan::FromJson(const json& j) {
   }
 
   CRED_CHECK_ARG(!plan.name.empty(), "study plan: name must not be empty");
+  CRED_CHECK_ARG(!plan.consent.empty(), "study plan: consent must not be empty");
   CRED_CHECK_ARG(plan.participants >= 1 && plan.participants <= 10000,
                  "study plan: participants must be in 1..10000, got " << plan.participants);
   CRED_CHECK_ARG(plan.queries_per_condition >= 1 && plan.queries_per_condition <= 1000,
@@ -208,6 +211,7 @@ json StudyPlan::ToJson() const {
   return {{"name", name},
           {"participants", participants},
           {"seed", seed},
+          {"consent", consent},
           {"queries_per_condition", queries_per_condition},
           {"counterbalancing", CounterbalancingName(counterbalancing)},
           {"tasks", tasks_json},

@@ -79,6 +79,12 @@ struct StudyPlan {
   std::string name;
   int participants = 0;           // planned
   uint64_t seed = 0;              // sessions and random orders derive from it
+  // What a participant reads and agrees to before the first task.
+  std::string consent =
+      "You are taking part in a study of how a robot learns what a person prefers. You will "
+      "be shown pairs of robot trajectories and asked which you prefer, and after each part "
+      "you will answer a few questions about it. Your answers are stored without your name. "
+      "You may stop at any time.";
   int queries_per_condition = 6;  // the rounds of each condition's session
   Counterbalancing counterbalancing = Counterbalancing::kLatinSquare;
   std::vector<StudyTask> tasks;              // done in this order

@@ -16,6 +16,12 @@ cred_add_library(cred_preference_collector ${CMAKE_CURRENT_SOURCE_DIR}/preferenc
 cred_add_library(cred_recorder ${CMAKE_CURRENT_SOURCE_DIR}/recorder
   DEPS cred_wire TEST_DEPS GTest::gmock)
 
+# The study runner (`cred study`): participants through a study plan, each
+# condition's session by the whole pipeline in one process.
+cred_add_library(cred_study ${CMAKE_CURRENT_SOURCE_DIR}/study
+  DEPS cred_belief_sampler cred_designer cred_planner_worker cred_preference_collector
+       cred_recorder)
+
 # Every service, for the tools and tests that run a whole session in one process.
 add_library(cred_services INTERFACE)
 target_link_libraries(cred_services INTERFACE cred_belief_sampler cred_designer

@@ -7,7 +7,7 @@ target_link_libraries(cred-draw PRIVATE cred_navigation cred_domains cred_common
 
 # cred: the front end (`cred run`).
 add_executable(cred cred.cc)
-target_link_libraries(cred PRIVATE cred_services cred_domains CLI11::CLI11)
+target_link_libraries(cred PRIVATE cred_services cred_study cred_domains CLI11::CLI11)
 
 # cred-experiment: every method x simulated user x seed, in parallel, into a
 # SQLite results file and a CSV (common/session_runner.h).

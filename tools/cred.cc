@@ -15,6 +15,7 @@
 #include <csignal>
 #include <cstdio>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -28,6 +29,7 @@
 #include "common/planning_backend.h"
 #include "common/session_rerun.h"
 #include "common/session_store.h"
+#include "common/study_plan.h"
 #include "domains/registry.h"
 #include "services/belief_sampler/belief_sampler_service.h"
 #include "services/wire/cli.h"
@@ -36,6 +38,7 @@
 #include "services/preference_collector/preference_collector.h"
 #include "services/recorder/recorder.h"
 #include "services/designer/remote_planning_backend.h"
+#include "services/study/study_runner.h"
 #include "services/wire/transport.h"
 
 namespace cred {
@@ -442,6 +445,81 @@ int Rerun(const RerunFlags& flags) {
   return diverged > 0 ? 4 : 0;
 }
 
+struct StudyFlags {
+  std::string plan;
+  std::string db = "cred-study.db";
+  std::string study_id;  // default: the plan file's name without .json
+  int simulated = 0;
+  int participants = 0;
+  double beta_min = 1.0, beta_max = 10.0;
+  std::string questionnaire = "rule";
+  int workers = 0;
+  double deadline_s = 60;
+  double arrival_timeout_s = 3600;
+  double step_timeout_s = 1800;
+  bool quiet = false;
+  WebServer::Options web;
+};
+
+// `cred study`: the whole study of a plan, resumable. 0: every participant
+// asked for finished; 3: stopped early (resumable, the reason on stderr);
+// 130: interrupted by a signal.
+int Study(const StudyFlags& flags, TerminationWatch* termination_watch) {
+  spdlog::set_level(flags.quiet ? spdlog::level::err : spdlog::level::warn);
+  StudyPlan plan = StudyPlan::Load(flags.plan);
+  StudyRunner::Options options;
+  options.db_path = flags.db;
+  options.study_id = flags.study_id;
+  if (options.study_id.empty()) {
+    options.study_id = std::filesystem::path(flags.plan).stem().string();
+  }
+  options.simulated = flags.simulated;
+  options.participants = flags.participants;
+  options.beta_min = flags.beta_min;
+  options.beta_max = flags.beta_max;
+  options.questionnaire_rule = flags.questionnaire;
+  options.workers = flags.workers;
+  options.deadline_ms = static_cast<int>(flags.deadline_s * 1000);
+  options.arrival_timeout_ms = static_cast<int>(flags.arrival_timeout_s * 1000);
+  options.step_timeout_ms = static_cast<int>(flags.step_timeout_s * 1000);
+  options.web = flags.web;
+  options.progress = [](const std::string& line) {
+    std::printf("%s\n", line.c_str());
+    std::fflush(stdout);
+  };
+  std::printf("Study '%s' (%s): %zu tasks, %zu conditions, %d queries per condition, %d planned "
+              "participants; writing to %s\n",
+              options.study_id.c_str(), plan.name.c_str(), plan.tasks.size(), plan.conditions.size(),
+              plan.queries_per_condition, plan.participants, flags.db.c_str());
+  std::fflush(stdout);
+  StudyRunner runner(plan, options);
+  if (!runner.url().empty()) {
+    std::printf("Participants answer at %s (open it in a browser)\n", runner.url().c_str());
+    std::fflush(stdout);
+  }
+  termination_watch->Watch([&runner](const char* name) {
+    runner.Interrupt(std::string("interrupted by ") + name);
+  });
+  const auto start = std::chrono::steady_clock::now();
+  const StudyRunner::Summary summary = runner.Run();
+  termination_watch->Stop();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::printf("\n%d participants finished in this run (%d of them resumed), %d sessions run (%d "
+              "resumed), %.1f s; %d of %d planned participants have completed study '%s' in %s\n",
+              summary.participants_completed, summary.participants_resumed, summary.sessions_run,
+              summary.sessions_resumed, seconds, summary.study_participants_completed,
+              plan.participants, options.study_id.c_str(), flags.db.c_str());
+  if (summary.interrupted) {
+    std::fprintf(stderr,
+                 "cred study: stopped: %s; run the same command again to resume where it "
+                 "stopped\n",
+                 summary.stopped.c_str());
+    return termination_watch->signalled() ? 130 : 3;
+  }
+  return 0;
+}
+
 }  // namespace
 }  // namespace cred
 
@@ -534,6 +612,72 @@ int main(int argc, char** argv) {
                         "Relative difference allowed between recorded and recomputed doubles")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
+  cred::StudyFlags study;
+  CLI::App* study_cmd = app.add_subcommand(
+      "study",
+      "Run a user study from its plan (docs/study.md): each participant gives consent, then does "
+      "every task and condition in a counterbalanced order (the queries of a session, then the "
+      "questionnaires), and an end page. Participants are people at the web page, or simulated "
+      "(--simulated N). Every step is stored in the session database as it is done; run the same "
+      "command again to resume a stopped study at the participant and step where it stopped. "
+      "Exit status 0 when done, 3 when stopped early (resumable), 130 on SIGINT/SIGTERM, 2 on "
+      "an error");
+  study_cmd->add_option("--plan", study.plan, "The study plan (JSON; deploy/studies/cred-paper.json "
+                                              "is the paper's design)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  study_cmd->add_option("--db", study.db, "Session database the study and its sessions are written to")
+      ->capture_default_str();
+  study_cmd->add_option("--study-id", study.study_id,
+                        "The study's id in the database (default: the plan file's name without "
+                        ".json)");
+  study_cmd->add_option("--simulated", study.simulated,
+                        "Run N simulated participants (S01, S02, ...: Boltzmann-rational users with "
+                        "the instructed w) instead of people at the page")
+      ->check(CLI::Range(1, 10000));
+  study_cmd->add_option("--participants", study.participants,
+                        "People: take this many participants through the study, then stop "
+                        "(default: until the plan's number have completed)")
+      ->check(CLI::Range(1, 10000));
+  study_cmd->add_option("--beta-min", study.beta_min,
+                        "Simulated participants: the smallest β (drawn log-uniformly per "
+                        "participant in [min, max] from the plan's seed)")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-3, 1e3));
+  study_cmd->add_option("--beta-max", study.beta_max, "Simulated participants: the largest β")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-3, 1e3));
+  study_cmd->add_option("--questionnaire", study.questionnaire,
+                        "Simulated participants' questionnaires: 'rule' answers them by the rule "
+                        "of docs/study.md, 'empty' leaves them unanswered")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"rule", "empty"}));
+  study_cmd->add_option("--web-port", study.web.port,
+                        "People: the port of the participants' page (0: any free port); the page "
+                        "never shows the condition's method or the feature values")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 65535));
+  study_cmd->add_option("--web-listen", study.web.listen,
+                        "People: the address the page listens on; the default serves this host "
+                        "only, 0.0.0.0 opens it to every network this host is on")
+      ->capture_default_str();
+  study_cmd->add_option("--workers", study.workers,
+                        "Planner workers of each session (default: one per core)")
+      ->check(CLI::Range(1, 256));
+  study_cmd->add_option("--deadline-s", study.deadline_s,
+                        "A session's services must make progress within this long (as cred run's)")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 86400.0));
+  study_cmd->add_option("--arrival-timeout-s", study.arrival_timeout_s,
+                        "People: stop (resumably) when no participant arrives at the page this long")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 864000.0));
+  study_cmd->add_option("--step-timeout-s", study.step_timeout_s,
+                        "People: stop (resumably) when a query, instructions or questionnaire stays "
+                        "unanswered this long")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 86400.0));
+  study_cmd->add_flag("--quiet", study.quiet, "Only errors from the services");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -543,6 +687,7 @@ int main(int argc, char** argv) {
     cred::TerminationWatch termination_watch;  // before any thread starts
     if (*run_cmd) return cred::Run(run, &termination_watch);
     if (*rerun_cmd) return cred::Rerun(rerun);
+    if (*study_cmd) return cred::Study(study, &termination_watch);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cred: error: %s\n", e.what());
     return 2;

@@ -38,8 +38,13 @@ PreferenceCollector::PreferenceCollector(Transport& transport, Options options)
   if (!options_.in) options_.in = &std::cin;
   if (!options_.out) options_.out = &std::cout;
   if (options_.mode == Options::Mode::kWeb) {
-    page_ = std::make_unique<WebPage>(options_.page);
-    server_ = std::make_unique<WebServer>(*page_, options_.web);
+    if (options_.shared_page != nullptr) {
+      page_ = options_.shared_page;
+    } else {
+      owned_page_ = std::make_unique<WebPage>(options_.page);
+      page_ = owned_page_.get();
+      server_ = std::make_unique<WebServer>(*page_, options_.web);
+    }
   }
   queue_ = std::make_unique<WorkQueue>(options_.sender);
   subscriptions_.Add<session_start_t>(channels::kSessionStart,
@@ -60,7 +65,7 @@ PreferenceCollector::~PreferenceCollector() {
   heartbeat_.reset();
   subscriptions_.Clear();
   stopping_ = true;
-  if (page_) {
+  if (owned_page_) {
     // A participant's page polls every 200 ms: let it show the end before
     // the server goes away.
     page_->WaitUntilEndSeen(std::chrono::seconds(3));
@@ -143,7 +148,9 @@ void PreferenceCollector::OnSessionEnd(const session_end_t& end) {
   if (end.header.session_id == session_id_ && CheckSender(end.header, channels::kSessionEnd).empty() &&
       validator_.Check(end).empty()) {
     binding_.End();
-    if (page_) {
+    if (page_ && !owned_page_) {
+      page_->ShowWaiting();  // the page's owner shows what comes next
+    } else if (page_) {
       page_->ShowEnd(end.why == session_end_t::WHY_COMPLETED
                          ? "The session is complete. Thank you!"
                          : "The session has ended" + (end.detail.empty() ? std::string(".")

@@ -52,6 +52,11 @@ class PreferenceCollector {
     // Web mode: where the page is served, and what it shows.
     WebServer::Options web;
     WebPage::Options page;
+    // Web mode: a page served by someone else (a user study shows its own
+    // steps on it between sessions). The collector then starts no server,
+    // shows no end page (the owner shows what comes next) and never closes
+    // the page; it must outlive the collector.
+    WebPage* shared_page = nullptr;
     std::istream* in = nullptr;   // terminal input (default std::cin)
     std::ostream* out = nullptr;  // terminal output (default std::cout)
     // Only this session is answered; empty: the first SESSION_START heard,
@@ -109,8 +114,9 @@ class PreferenceCollector {
   int64_t rejected_ = 0;
   std::unique_ptr<SimulatedUser> user_;
   MessageValidator validator_;  // sizes, dimensions, finite values
-  std::unique_ptr<WebPage> page_;      // web mode
-  std::unique_ptr<WebServer> server_;  // web mode; after page_: stops first
+  std::unique_ptr<WebPage> owned_page_;  // web mode, unless shared_page
+  WebPage* page_ = nullptr;              // web mode: owned_page_ or shared_page
+  std::unique_ptr<WebServer> server_;    // web mode with an own page; after it: stops first
   Subscriptions subscriptions_;
   std::unique_ptr<Heartbeater> heartbeat_;  // last: stops first
 };

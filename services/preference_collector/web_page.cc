@@ -1,5 +1,7 @@
 #include "services/preference_collector/web_page.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
@@ -30,6 +32,11 @@ constexpr const char* kPageHtml = R"html(<!DOCTYPE html>
  button:disabled{background:#ddd;color:#888;cursor:default}
  #message{color:#a00;min-height:1.4em;margin:6px 0}
  #waiting,#end{font-size:1.4em;text-align:center;padding:60px}
+ #step{max-width:52em;margin:0 auto;background:#fff;border:1px solid #bbb;border-radius:6px;padding:12px 24px;font-size:1.1em}
+ #step fieldset{border:1px solid #ccc;border-radius:4px;margin:10px 0}
+ #step .scale{display:flex;gap:10px;align-items:center;flex-wrap:wrap}
+ #step .scale label{display:flex;flex-direction:column;align-items:center;font-size:.9em}
+ #step .step-error{color:#a00}
  table{border-collapse:collapse;margin:8px auto}
  td,th{border:1px solid #bbb;padding:3px 10px;text-align:right}
  .hidden{display:none}
@@ -49,6 +56,7 @@ constexpr const char* kPageHtml = R"html(<!DOCTYPE html>
   <details id="feature-details" class="hidden"><summary>Feature values</summary>
    <table id="features"></table></details>
  </section>
+ <section id="step" class="hidden"></section>
  <section id="waiting">Preparing the next question&hellip; <span id="waited"></span></section>
  <section id="end" class="hidden"></section>
 </main>
@@ -61,10 +69,11 @@ window.credTimings = [];
 let sending = false;
 let loading = null;  // the round whose pictures are being fetched
 const $ = (id) => document.getElementById(id);
-function show(id) { for (const s of ["query", "waiting", "end"]) $(s).classList.toggle("hidden", s !== id); }
+function show(id) { for (const s of ["query", "step", "waiting", "end"]) $(s).classList.toggle("hidden", s !== id); }
 function buttons(on) { $("choose-a").disabled = !on; $("choose-b").disabled = !on; }
+let stepShown = null;  // the id of the study step on the page
 async function loadRound(s) {
-  loading = s.round;
+  loading = `${s.session}/${s.round}`;
   const get = async (o) => { const r = await fetch(`/api/query/${s.round}/${o}.svg`, {cache: "no-store"});
                              if (!r.ok) throw new Error(await r.text()); return r.text(); };
   try {
@@ -78,7 +87,7 @@ async function loadRound(s) {
     $("feature-details").classList.toggle("hidden", rows.length === 0);
     show("query");
     requestAnimationFrame(() => {
-      shown = {round: s.round, t0: performance.now(), answered: false};
+      shown = {round: s.round, session: s.session, t0: performance.now(), answered: false};
       const last = window.credTimings[window.credTimings.length - 1];
       if (last && last.round < s.round && last.next_shown === undefined) last.next_shown = shown.t0;
       $("query").dataset.round = String(s.round);
@@ -89,12 +98,111 @@ async function loadRound(s) {
     $("message").textContent = "Could not load the pictures: " + e.message;
   } finally { loading = null; }
 }
+function el(tag, text, cls) {
+  const e = document.createElement(tag);
+  if (text !== undefined) e.textContent = text;
+  if (cls) e.className = cls;
+  return e;
+}
+// A study step: consent, instructions or questionnaire (text only through
+// textContent: the plan's words are never parsed as HTML).
+function renderStep(st) {
+  if (stepShown === st.id) return;
+  stepShown = st.id;
+  const box = $("step");
+  box.innerHTML = "";
+  box.dataset.kind = st.kind;
+  box.dataset.id = String(st.id);
+  box.appendChild(el("h2", st.title));
+  if (st.error) box.appendChild(el("p", st.error, "step-error"));
+  for (const para of st.text.split(/\n\s*\n/)) if (para.trim()) box.appendChild(el("p", para));
+  const form = el("form");
+  form.id = "step-form";
+  if (st.ask_participant_id) {
+    const label = el("label", "Your participant id (leave empty if you were not given one): ");
+    const input = el("input");
+    input.id = "participant-id";
+    input.maxLength = 64;
+    label.appendChild(input);
+    form.appendChild(label);
+  }
+  st.items.forEach((it, i) => {
+    const fs = el("fieldset", undefined, "item");
+    fs.appendChild(el("legend", it.label));
+    const scale = el("div", undefined, "scale");
+    scale.appendChild(el("span", it.low_label));
+    if (it.points <= 11) {
+      for (let v = 1; v <= it.points; ++v) {
+        const label = el("label");
+        const radio = el("input");
+        radio.type = "radio"; radio.name = `item-${i}`; radio.value = String(v); radio.id = `item-${i}-${v}`;
+        label.appendChild(radio);
+        label.appendChild(el("span", String(v)));
+        scale.appendChild(label);
+      }
+    } else {
+      const input = el("input");
+      input.type = "number"; input.min = "1"; input.max = String(it.points); input.id = `item-${i}`;
+      scale.appendChild(input);
+    }
+    scale.appendChild(el("span", it.high_label));
+    fs.appendChild(scale);
+    form.appendChild(fs);
+  });
+  const submit = el("button", st.button);
+  submit.type = "submit";
+  submit.id = "step-submit";
+  form.appendChild(submit);
+  form.addEventListener("submit", (e) => { e.preventDefault(); submitStep(st); });
+  box.appendChild(form);
+  $("message").textContent = "";
+  show("step");
+}
+async function submitStep(st) {
+  if (sending) return;
+  const values = [];
+  let missing = 0;
+  st.items.forEach((it, i) => {
+    let v = NaN;
+    if (it.points <= 11) {
+      const checked = document.querySelector(`input[name="item-${i}"]:checked`);
+      if (checked) v = Number(checked.value);
+    } else {
+      v = Number($(`item-${i}`).value);
+    }
+    if (!Number.isInteger(v) || v < 1 || v > it.points) ++missing;
+    else values.push({questionnaire: it.questionnaire, item: it.item, value: v});
+  });
+  if (missing > 0) {
+    $("message").textContent = `Please answer every question (${missing} left).`;
+    return;
+  }
+  const body = {id: st.id, values};
+  if (st.ask_participant_id) body.participant_id = $("participant-id").value.trim();
+  sending = true;
+  $("step-submit").disabled = true;
+  try {
+    const r = await fetch("/api/step", {method: "POST", headers: {"Content-Type": "application/json"},
+      body: JSON.stringify(body)});
+    const reply = await r.json();
+    if (r.ok) { $("message").textContent = ""; show("waiting"); }
+    else { $("message").textContent = reply.error; $("step-submit").disabled = false; }
+  } catch (e) {
+    $("message").textContent = "The answer did not reach the study; try again.";
+    $("step-submit").disabled = false;
+  } finally { sending = false; }
+}
 function render(s) {
-  $("progress").textContent = s.num_rounds > 0 ? `Round ${s.round} of ${s.num_rounds}` : "";
-  if (s.phase === "query") {
-    if ((!shown || shown.round !== s.round) && loading !== s.round) loadRound(s);
+  $("progress").textContent = s.num_rounds > 0 && s.phase === "query" ? `Round ${s.round} of ${s.num_rounds}` : "";
+  if (s.phase === "step") {
+    buttons(false);
+    renderStep(s.step);
+  } else if (s.phase === "query") {
+    const key = `${s.session}/${s.round}`;
+    const same = shown && shown.round === s.round && shown.session === s.session;
+    if (!same && loading !== key) loadRound(s);
     // The rendered pictures come after the drawings, when the domain has them.
-    if (shown && shown.round === s.round && s.pictures === "ready" && !shown.pictures) {
+    if (same && s.pictures === "ready" && !shown.pictures) {
       shown.pictures = true;
       for (const o of ["a", "b"]) {
         $("picture-" + o).innerHTML = `<img alt="rendered view of ${o.toUpperCase()}" src="/api/query/${s.round}/${o}.png">`;
@@ -128,7 +236,7 @@ async function choose(choice) {
   const response_ms = now - shown.t0;
   try {
     const r = await fetch("/api/answer", {method: "POST", headers: {"Content-Type": "application/json"},
-      body: JSON.stringify({round: shown.round, choice, response_ms})});
+      body: JSON.stringify({round: shown.round, choice, response_ms, session: shown.session})});
     const reply = await r.json();
     if (r.ok) {
       shown.answered = true;
@@ -183,8 +291,25 @@ void WebPage::NewSession() {
   phase_ = Phase::kWaiting;
   query_.reset();
   answer_.reset();
+  ++session_;
   end_message_.clear();
   waiting_since_ = std::chrono::steady_clock::now();
+}
+
+void WebPage::ShowStep(WebStep step) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (phase_ == Phase::kEnded) return;
+  if (step_ && step_->id == step.id && step_answer_) return;  // answered already
+  step_ = std::move(step);
+  step_answer_.reset();
+  phase_ = Phase::kStep;
+}
+
+std::optional<WebStepAnswer> WebPage::WaitForStep(int id, std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  cv_.wait_for(lock, timeout, [&] { return closed_ || (step_answer_ && step_answer_->id == id); });
+  if (step_answer_ && step_answer_->id == id) return step_answer_;
+  return std::nullopt;
 }
 
 void WebPage::Show(WebQuery q) {
@@ -260,6 +385,10 @@ HttpReply WebPage::Handle(const std::string& method, const std::string& raw_path
     if (method != "POST") return Error(405, "use POST for " + path);
     return TakeAnswer(body);
   }
+  if (path == "/api/step") {
+    if (method != "POST") return Error(405, "use POST for " + path);
+    return TakeStep(body);
+  }
   const std::string prefix = "/api/query/";
   if (path.compare(0, prefix.size(), prefix) == 0) {
     if (!get) return Error(405, "use GET for " + path);
@@ -279,7 +408,21 @@ HttpReply WebPage::Handle(const std::string& method, const std::string& raw_path
 HttpReply WebPage::State() const {
   std::lock_guard<std::mutex> lock(mutex_);
   nlohmann::json s;
-  s["phase"] = phase_ == Phase::kQuery ? "query" : phase_ == Phase::kWaiting ? "waiting" : "ended";
+  s["phase"] = phase_ == Phase::kQuery     ? "query"
+               : phase_ == Phase::kWaiting ? "waiting"
+               : phase_ == Phase::kStep    ? "step"
+                                           : "ended";
+  s["session"] = session_;
+  if (phase_ == Phase::kStep) {
+    nlohmann::json items = nlohmann::json::array();
+    for (const WebStep::Item& i : step_->items) {
+      items.push_back({{"questionnaire", i.questionnaire}, {"item", i.item}, {"label", i.label},
+                       {"points", i.points}, {"low_label", i.low_label}, {"high_label", i.high_label}});
+    }
+    s["step"] = {{"id", step_->id},       {"kind", step_->kind},   {"title", step_->title},
+                 {"text", step_->text},   {"error", step_->error}, {"button", step_->button},
+                 {"ask_participant_id", step_->ask_participant_id}, {"items", items}};
+  }
   s["round"] = query_ ? query_->round : 0;
   s["num_rounds"] = query_ ? query_->num_rounds : 0;
   s["waited_ms"] = phase_ == Phase::kWaiting
@@ -344,6 +487,10 @@ HttpReply WebPage::TakeAnswer(const std::string& body) {
   }
   if (phase_ == Phase::kEnded) return refuse(409, "the session is over", true);
   if (!query_) return refuse(409, "no question is open yet");
+  if (request.contains("session") &&
+      (!request["session"].is_number_integer() || request["session"].get<int64_t>() != session_)) {
+    return refuse(409, "that answer was for an earlier session; reload the page");
+  }
   if (round != query_->round) {
     return refuse(409, "round " + std::to_string(round) + " is not open (the open round is " +
                            std::to_string(query_->round) + "); reload the page");
@@ -357,6 +504,69 @@ HttpReply WebPage::TakeAnswer(const std::string& body) {
                            (answer_->choice > 0 ? "A" : "B"));
   }
   answer_ = WebAnswer{static_cast<int>(round), sign, response_ms};
+  phase_ = Phase::kWaiting;
+  waiting_since_ = std::chrono::steady_clock::now();
+  cv_.notify_all();
+  return Json(200, {{"accepted", true}, {"repeat", false}});
+}
+
+HttpReply WebPage::TakeStep(const std::string& body) {
+  const nlohmann::json request = nlohmann::json::parse(body, nullptr, /*allow_exceptions=*/false);
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto refuse = [&](int status, const std::string& message) {
+    ++refused_;
+    return Error(status, message);
+  };
+  if (!request.is_object() || !request.contains("id") || !request["id"].is_number_integer()) {
+    return refuse(400, "a step's answer is {\"id\": N, \"participant_id\": \"...\", \"values\": "
+                       "[{\"questionnaire\": Q, \"item\": I, \"value\": V}, ...]}");
+  }
+  if (phase_ == Phase::kEnded) return refuse(409, "the study is over");
+  if (!step_ || request["id"].get<int64_t>() != step_->id) {
+    return refuse(409, "that step is not open; reload the page");
+  }
+  WebStepAnswer answer;
+  answer.id = step_->id;
+  if (request.contains("participant_id")) {
+    if (!request["participant_id"].is_string()) return refuse(400, "participant_id must be a string");
+    answer.participant_id = request["participant_id"].get<std::string>();
+    if (answer.participant_id.size() > 64) return refuse(400, "a participant id has at most 64 characters");
+    for (const char c : answer.participant_id) {
+      if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.') {
+        return refuse(400, "a participant id has only letters, digits, '-', '_' and '.'");
+      }
+    }
+  }
+  const nlohmann::json values = request.contains("values") ? request["values"] : nlohmann::json::array();
+  if (!values.is_array() || values.size() != step_->items.size()) {
+    return refuse(400, "answer every question: " + std::to_string(step_->items.size()) +
+                           " values expected");
+  }
+  for (size_t i = 0; i < values.size(); ++i) {
+    const WebStep::Item& item = step_->items[i];
+    const nlohmann::json& v = values[i];
+    if (!v.is_object() || !v.contains("questionnaire") || !v.contains("item") ||
+        !v.contains("value") || v["questionnaire"] != item.questionnaire || v["item"] != item.item ||
+        !v["value"].is_number_integer()) {
+      return refuse(400, "value " + std::to_string(i + 1) + " must rate '" + item.label + "'");
+    }
+    const int64_t value = v["value"].get<int64_t>();
+    if (value < 1 || value > item.points) {
+      return refuse(400, "'" + item.label + "' is rated 1.." + std::to_string(item.points));
+    }
+    answer.values.push_back({item.questionnaire, item.item, static_cast<int>(value)});
+  }
+  if (step_answer_) {
+    const bool same = step_answer_->participant_id == answer.participant_id &&
+                      std::equal(step_answer_->values.begin(), step_answer_->values.end(),
+                                 answer.values.begin(), answer.values.end(),
+                                 [](const WebStepAnswer::Value& a, const WebStepAnswer::Value& b) {
+                                   return a.value == b.value;
+                                 });
+    if (same) return Json(200, {{"accepted", true}, {"repeat", true}});  // idempotent
+    return refuse(409, "this step was already answered otherwise");
+  }
+  step_answer_ = std::move(answer);
   phase_ = Phase::kWaiting;
   waiting_since_ = std::chrono::steady_clock::now();
   cv_.notify_all();
