@@ -6,14 +6,22 @@
 // accuracy, rounds to reach 0.9 and 0.95, query-generation time per round,
 // and, from CSVs that have the columns, the final trajectory accuracy (r over
 // real trajectories) and the number of rounds whose pair had equal features.
+//
+// cred-report --study: a user study's analysis from its session database
+// (docs/study.md) — per task, measure (reward correlation, raw TLX, each
+// Likert item) and condition the median and IQR, and for each pair of
+// conditions a paired Wilcoxon signed-rank test with Holm–Bonferroni
+// correction, as Markdown tables and box plots.
 
 #include <CLI/CLI.hpp>
+#include <stdlib.h>  // mkdtemp
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
@@ -23,6 +31,8 @@
 
 #include "common/check.h"
 #include "common/method.h"
+#include "common/statistics.h"
+#include "common/study_store.h"
 
 namespace cred {
 namespace {
@@ -33,6 +43,10 @@ struct ReportFlags {
   std::string title;  // "": the domain, from the session ids
   int checkpoint = 16;
   bool plot = true;
+  // --study: the user study's analysis from a session database.
+  bool study = false;
+  std::string db;
+  std::string study_id;  // "": the only study in db
 };
 
 // Two-sided 95 % quantile of Student's t with df degrees of freedom: the
@@ -377,6 +391,444 @@ int Run(const ReportFlags& flags) {
   return 0;
 }
 
+
+// ---- cred-report --study: the user study's analysis (docs/study.md) ----
+
+// One measure of one task: a value per participant (by index) and condition.
+struct StudyMeasure {
+  std::string name;   // "reward correlation", "raw TLX", or a Likert questionnaire's id
+  std::string axis;   // the figure's y label
+  double low = 0, high = 1;  // the scale's range, for the figure's y axis
+  // The values the signed-rank test sees are value * test_scale: raw TLX is
+  // tested on the sum of its six scales, whose ranks are the mean's, so that
+  // ties between differences stay exact (13/6 − 10/6 need not equal
+  // 7/6 − 4/6 in doubles, and WilcoxonSignedRank ties only equal doubles).
+  double test_scale = 1;
+  std::vector<std::map<int, double>> values;  // [condition] participant -> value
+};
+
+struct StudyTaskResults {
+  std::string task;
+  std::vector<StudyMeasure> measures;  // only those with data
+  std::vector<std::string> left_out;   // measures without any value
+};
+
+struct StudyData {
+  std::string id;
+  StudyPlan plan;
+  std::vector<StudyParticipant> participants;
+  std::vector<StudyTaskResults> tasks;  // the plan's task order
+};
+
+std::string ChooseStudy(const StudyStore& store, const ReportFlags& flags) {
+  const std::vector<std::string> studies = store.ListStudies();
+  if (!flags.study_id.empty()) {
+    CRED_CHECK_ARG(std::find(studies.begin(), studies.end(), flags.study_id) != studies.end(),
+                   flags.db << " has no study '" << flags.study_id << "'");
+    return flags.study_id;
+  }
+  CRED_CHECK_ARG(!studies.empty(), flags.db << " holds no study");
+  std::string all;
+  for (const std::string& s : studies) all += (all.empty() ? "" : ", ") + s;
+  CRED_CHECK_ARG(studies.size() == 1,
+                 flags.db << " holds " << studies.size() << " studies (" << all
+                          << "): choose one with --study-id");
+  return studies.front();
+}
+
+StudyData ReadStudy(const ReportFlags& flags) {
+  const StudyStore store = StudyStore::OpenReadOnly(flags.db);
+  StudyData data;
+  data.id = ChooseStudy(store, flags);
+  data.plan = *store.LoadStudy(data.id);
+  data.participants = store.ListParticipants(data.id);
+  const StudyPlan& plan = data.plan;
+  const size_t conditions = plan.conditions.size();
+  int tlx_count = 0;
+  for (const StudyQuestionnaire& q : plan.questionnaires) {
+    tlx_count += q.kind == StudyQuestionnaire::Kind::kNasaTlx;
+  }
+  for (const StudyTask& task : plan.tasks) {
+    StudyTaskResults results;
+    results.task = task.name;
+    // Measures in the figure's order: reward correlation, then the questionnaires'.
+    std::vector<StudyMeasure> measures(1 + plan.questionnaires.size());
+    measures[0].name = "reward correlation";
+    measures[0].axis = "reward correlation (Pearson r)";
+    measures[0].low = -1;
+    for (size_t q = 0; q < plan.questionnaires.size(); ++q) {
+      const StudyQuestionnaire& questionnaire = plan.questionnaires[q];
+      StudyMeasure& m = measures[q + 1];
+      if (questionnaire.kind == StudyQuestionnaire::Kind::kNasaTlx) {
+        m.name = tlx_count == 1 ? "raw TLX" : "raw TLX (" + questionnaire.id + ")";
+        m.axis = "raw TLX (1.." + std::to_string(questionnaire.points) + ")";
+        m.test_scale = static_cast<double>(NasaTlxScales().size());
+      } else {
+        m.name = questionnaire.id;
+        m.axis = questionnaire.id + " (1.." + std::to_string(questionnaire.points) + ")";
+      }
+      m.low = 1;
+      m.high = questionnaire.points;
+    }
+    for (StudyMeasure& m : measures) m.values.resize(conditions);
+    for (const StudyParticipant& p : data.participants) {
+      const std::vector<QuestionnaireAnswer> answers = store.LoadAnswers(data.id, p.index);
+      for (const StudyStep& step : store.LoadSteps(data.id, p.index)) {
+        if (step.kind != StudyStepPlan::Kind::kSession || step.task != task.name) continue;
+        const auto c_it = std::find_if(plan.conditions.begin(), plan.conditions.end(),
+                                       [&](const StudyCondition& c) { return c.name == step.condition; });
+        if (c_it == plan.conditions.end() || step.session_id.empty()) continue;
+        const size_t c = static_cast<size_t>(c_it - plan.conditions.begin());
+        // The reward learnt by the end of the condition: the latest round that has one.
+        const std::vector<RoundRecord> rounds = store.sessions().LoadRounds(step.session_id);
+        for (auto r = rounds.rbegin(); r != rounds.rend(); ++r) {
+          if (r->accuracy) {
+            measures[0].values[c][p.index] = *r->accuracy;
+            break;
+          }
+        }
+        for (size_t q = 0; q < plan.questionnaires.size(); ++q) {
+          const StudyQuestionnaire& questionnaire = plan.questionnaires[q];
+          std::map<std::string, int> items;
+          for (const QuestionnaireAnswer& a : answers) {
+            if (a.task == task.name && a.condition == step.condition &&
+                a.questionnaire == questionnaire.id) {
+              items[a.item] = a.value;
+            }
+          }
+          if (questionnaire.kind == StudyQuestionnaire::Kind::kNasaTlx) {
+            double sum = 0;
+            bool complete = true;
+            for (const std::string& scale : NasaTlxScales()) {
+              const auto it = items.find(scale);
+              complete = complete && it != items.end();
+              if (it != items.end()) sum += it->second;
+            }
+            if (complete) measures[q + 1].values[c][p.index] = sum / NasaTlxScales().size();
+          } else if (const auto it = items.find("rating"); it != items.end()) {
+            measures[q + 1].values[c][p.index] = it->second;
+          }
+        }
+      }
+    }
+    for (StudyMeasure& m : measures) {
+      const bool any = std::any_of(m.values.begin(), m.values.end(),
+                                   [](const std::map<int, double>& v) { return !v.empty(); });
+      if (any) {
+        results.measures.push_back(std::move(m));
+      } else {
+        results.left_out.push_back(m.name);
+      }
+    }
+    data.tasks.push_back(std::move(results));
+  }
+  return data;
+}
+
+// The p-quantile of x by R's default (type 7): linear interpolation between
+// the order statistics at h = (n − 1)p.
+double Quantile(std::vector<double> x, double p) {
+  std::sort(x.begin(), x.end());
+  const double h = (static_cast<double>(x.size()) - 1) * p;
+  const size_t lo = static_cast<size_t>(std::floor(h));
+  const size_t hi = std::min(lo + 1, x.size() - 1);
+  return x[lo] + (h - static_cast<double>(lo)) * (x[hi] - x[lo]);
+}
+
+struct ConditionSummary {
+  int n = 0;
+  double min = 0, q1 = 0, median = 0, q3 = 0, max = 0;
+};
+
+ConditionSummary SummariseCondition(const std::map<int, double>& values) {
+  ConditionSummary s;
+  std::vector<double> x;
+  for (const auto& [participant, v] : values) x.push_back(v);
+  s.n = static_cast<int>(x.size());
+  if (x.empty()) return s;
+  s.min = *std::min_element(x.begin(), x.end());
+  s.max = *std::max_element(x.begin(), x.end());
+  s.q1 = Quantile(x, 0.25);
+  s.median = Quantile(x, 0.5);
+  s.q3 = Quantile(x, 0.75);
+  return s;
+}
+
+struct PairTest {
+  size_t a = 0, b = 0;  // conditions; differences are a − b
+  int paired = 0;       // participants with both values
+  WilcoxonResult result;
+  double holm = 1;
+};
+
+// Every pair of conditions with a paired participant, Holm-adjusted over them.
+std::vector<PairTest> PairTests(const StudyMeasure& m) {
+  std::vector<PairTest> tests;
+  for (size_t a = 0; a < m.values.size(); ++a) {
+    for (size_t b = a + 1; b < m.values.size(); ++b) {
+      std::vector<double> x, y;
+      for (const auto& [participant, v] : m.values[a]) {
+        const auto it = m.values[b].find(participant);
+        if (it == m.values[b].end()) continue;
+        x.push_back(v * m.test_scale);
+        y.push_back(it->second * m.test_scale);
+      }
+      PairTest t;
+      t.a = a;
+      t.b = b;
+      t.paired = static_cast<int>(x.size());
+      if (x.empty()) continue;  // nothing to test; not counted by the correction
+      t.result = WilcoxonSignedRank(x, y);
+      tests.push_back(t);
+    }
+  }
+  if (tests.empty()) return tests;
+  std::vector<double> p;
+  for (const PairTest& t : tests) p.push_back(t.result.p_value);
+  const std::vector<double> holm = HolmBonferroni(p);
+  for (size_t i = 0; i < tests.size(); ++i) tests[i].holm = holm[i];
+  return tests;
+}
+
+int CountSimulated(const StudyData& data) {
+  return static_cast<int>(std::count_if(data.participants.begin(), data.participants.end(),
+                                        [](const StudyParticipant& p) { return p.simulated; }));
+}
+
+std::string StudyTables(const StudyData& data) {
+  const StudyPlan& plan = data.plan;
+  const int simulated = CountSimulated(data);
+  const int completed =
+      static_cast<int>(std::count_if(data.participants.begin(), data.participants.end(),
+                                     [](const StudyParticipant& p) { return p.completed; }));
+  std::ostringstream t;
+  char buf[512];
+  t << "# " << plan.name << " (study '" << data.id << "')\n\n"
+    << data.participants.size() << " participants (" << completed << " completed, " << simulated
+    << " simulated; planned " << plan.participants << ").\n";
+  if (simulated > 0) {
+    t << "\n**Simulated participants**: " << simulated << " of " << data.participants.size()
+      << " are simulated, so these results are not people's.\n";
+  }
+  t << "\nMedian and IQR (25th–75th percentile, R's quantile type 7) per condition; n counts the "
+       "participants with a value. Reward correlation: the accuracy (Pearson r) of the last round "
+       "with one in the condition's session; raw TLX: the mean of the six NASA-TLX scales "
+       "(only with all six answered); Likert items by questionnaire id. Pairs: two-sided "
+       "Wilcoxon signed-rank test on the participants with both values (difference first − "
+       "second; zero differences dropped, n counts the rest; exact for n ≤ 25), Holm–Bonferroni "
+       "over the pairs of each task and measure.\n";
+  for (const StudyTaskResults& task : data.tasks) {
+    t << "\n## Task: " << task.task << "\n\n"
+      << "| measure | condition | n | median | IQR |\n|---|---|---|---|---|\n";
+    for (const StudyMeasure& m : task.measures) {
+      for (size_t c = 0; c < m.values.size(); ++c) {
+        const ConditionSummary s = SummariseCondition(m.values[c]);
+        if (s.n == 0) {
+          std::snprintf(buf, sizeof buf, "| %s | %s | 0 | — | — |\n", m.name.c_str(),
+                        plan.conditions[c].name.c_str());
+        } else {
+          std::snprintf(buf, sizeof buf, "| %s | %s | %d | %.3f | %.3f–%.3f |\n", m.name.c_str(),
+                        plan.conditions[c].name.c_str(), s.n, s.median, s.q1, s.q3);
+        }
+        t << buf;
+      }
+    }
+    t << "\n| measure | pair | participants | n | W+ | p | Holm p |\n|---|---|---|---|---|---|---|\n";
+    for (const StudyMeasure& m : task.measures) {
+      for (const PairTest& p : PairTests(m)) {
+        std::snprintf(buf, sizeof buf, "| %s | %s vs %s | %d | %d | %.1f | %.4f | %.4f |\n",
+                      m.name.c_str(), plan.conditions[p.a].name.c_str(),
+                      plan.conditions[p.b].name.c_str(), p.paired, p.result.n, p.result.w_plus,
+                      p.result.p_value, p.holm);
+        t << buf;
+      }
+    }
+    for (const std::string& name : task.left_out) t << "\nNo data for " << name << ": left out.\n";
+  }
+  return t.str();
+}
+
+// Writes text to path through a temporary file beside it and a rename, so
+// path holds either the old content or all of the new.
+void WriteFileAtomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    CRED_CHECK_ARG(out, "cannot write " << tmp);
+    out << text;
+    out.close();
+    CRED_CHECK_ARG(out, "cannot write " << tmp);
+  }
+  CRED_CHECK_ARG(std::rename(tmp.c_str(), path.c_str()) == 0,
+                 "cannot rename " << tmp << " to " << path);
+}
+
+// A gnuplot double-quoted string of s; its line breaks stay line breaks.
+std::string GnuplotQuote(const std::string& s) {
+  std::string q = "\"";
+  for (char c : s) {
+    if (c == '\n') {
+      q += "\\n";
+      continue;
+    }
+    if (c == '"' || c == '\\') q += '\\';
+    q += c;
+  }
+  return q + "\"";
+}
+
+// The box plots: the whiskers span min..max, the box the quartiles, the bar
+// the median, all as in the table; the points are the participants.
+void PlotStudy(const ReportFlags& flags, const StudyData& data, const std::string& png_terminal) {
+  const StudyPlan& plan = data.plan;
+  // The data, script and pictures are made in a fresh directory beside the
+  // output (so the renames stay on one file system) and removed after.
+  std::string work = flags.out + ".plot-XXXXXX";
+  CRED_CHECK_ARG(mkdtemp(work.data()) != nullptr, "cannot make a directory " << work);
+  struct RemoveDir {
+    std::string path;
+    ~RemoveDir() {
+      std::error_code ignored;
+      std::filesystem::remove_all(path, ignored);
+    }
+  } remove_work{work};
+  // One column per measure that has data in some task, one row per task
+  // with data; a task's missing measure leaves its panel empty.
+  std::vector<std::string> columns;
+  size_t rows = 0;
+  for (const StudyTaskResults& task : data.tasks) {
+    rows += !task.measures.empty();
+    for (const StudyMeasure& m : task.measures) {
+      if (std::find(columns.begin(), columns.end(), m.name) == columns.end()) {
+        columns.push_back(m.name);
+      }
+    }
+  }
+  std::ostringstream body;
+  const int simulated = CountSimulated(data);
+  const std::string title = flags.title.empty() ? plan.name : flags.title;
+  body << "set multiplot layout " << rows << "," << columns.size() << " title "
+       << GnuplotQuote(title + "\n" + std::to_string(data.participants.size()) + " participants" +
+                       (simulated > 0 ? " (" + std::to_string(simulated) +
+                                            " simulated participants, not people)"
+                                      : "") +
+                       "; box: quartiles, bar: median, whiskers: min to max")
+       << "\nset grid ytics\nset key off\nset style fill solid 0.25 border\nset boxwidth 0.4\n"
+       << "set xrange [0.5:" << plan.conditions.size() + 0.5 << "]\nset xtics (";
+  for (size_t c = 0; c < plan.conditions.size(); ++c) {
+    body << (c == 0 ? "" : ", ") << GnuplotQuote(plan.conditions[c].name) << " " << c + 1;
+  }
+  body << ")\n";
+  std::ofstream dat(work + "/study.dat");
+  CRED_CHECK_ARG(dat, "cannot write " << work << "/study.dat");
+  int block = 0;
+  for (const StudyTaskResults& task : data.tasks) {
+    if (task.measures.empty()) continue;
+    for (const std::string& column : columns) {
+      const auto it = std::find_if(task.measures.begin(), task.measures.end(),
+                                   [&](const StudyMeasure& m) { return m.name == column; });
+      if (it == task.measures.end()) {
+        body << "set multiplot next\n";
+        continue;
+      }
+      const StudyMeasure& m = *it;
+      // Block 2k: x, min, q1, median, q3, max per condition with data;
+      // block 2k + 1: x, value per participant, jittered apart.
+      dat << "# " << task.task << ": " << m.name << "\n";
+      for (size_t c = 0; c < m.values.size(); ++c) {
+        const ConditionSummary s = SummariseCondition(m.values[c]);
+        if (s.n > 0) {
+          dat << c + 1 << ' ' << s.min << ' ' << s.q1 << ' ' << s.median << ' ' << s.q3 << ' '
+              << s.max << '\n';
+        }
+      }
+      dat << "\n\n";
+      for (size_t c = 0; c < m.values.size(); ++c) {
+        int i = 0;
+        for (const auto& [participant, v] : m.values[c]) {
+          dat << c + 1 + 0.03 * ((i++ % 7) - 3) << ' ' << v << '\n';
+        }
+      }
+      dat << "\n\n";
+      const double pad = 0.05 * (m.high - m.low);
+      body << "set title " << GnuplotQuote(task.task + ": " + m.name) << "\nset ylabel "
+           << GnuplotQuote(m.axis) << "\nset yrange [" << m.low - pad << ":" << m.high + pad
+           << "]\nplot 'study.dat' index " << block
+           << " using 1:3:2:6:5 with candlesticks whiskerbars 0.5 lc rgb '#1f77b4' lw 1.5, \\\n"
+           << "     'study.dat' index " << block
+           << " using 1:4:4:4:4 with candlesticks lc rgb '#d62728' lw 3, \\\n"
+           << "     'study.dat' index " << block + 1
+           << " using 1:2 with points pt 7 ps 0.5 lc rgb '#555555'\n";
+      block += 2;
+    }
+  }
+  dat.close();
+  CRED_CHECK_ARG(dat, "cannot write " << work << "/study.dat");
+  body << "unset multiplot\n";
+  const std::string size =
+      std::to_string(420 * columns.size()) + "," + std::to_string(80 + 360 * rows);
+  {
+    std::ofstream gp(work + "/study.gp");
+    CRED_CHECK_ARG(gp, "cannot write " << work << "/study.gp");
+    gp << "set terminal " << png_terminal << " size " << size << "\nset output 'study.png'\n"
+       << body.str() << "set terminal svg size " << size << " dynamic\nset output 'study.svg'\n"
+       << body.str();
+  }
+  const std::string command = "cd '" + work + "' && gnuplot study.gp";
+  const int status = std::system(command.c_str());
+  CRED_CHECK_ARG(status == 0, "gnuplot failed (exit status " << status << "): " << command
+                                  << "; no picture written");
+  for (const char* ext : {".png", ".svg"}) {
+    const std::string from = work + "/study" + ext, to = flags.out + ext;
+    CRED_CHECK_ARG(std::rename(from.c_str(), to.c_str()) == 0,
+                   "cannot rename " << from << " to " << to);
+  }
+}
+
+int RunStudy(const ReportFlags& flags) {
+  const StudyData data = ReadStudy(flags);
+  WriteFileAtomically(flags.out + ".md", StudyTables(data));
+  // The summary: participants, then each measure's medians and the pairs Holm rejects.
+  const int simulated = CountSimulated(data);
+  std::printf("%s: %zu participants (%d simulated)%s\n", data.plan.name.c_str(),
+              data.participants.size(), simulated,
+              simulated > 0 ? " — simulated participants" : "");
+  for (const StudyTaskResults& task : data.tasks) {
+    for (const StudyMeasure& m : task.measures) {
+      std::printf("  %s, %s: median", task.task.c_str(), m.name.c_str());
+      for (size_t c = 0; c < m.values.size(); ++c) {
+        const ConditionSummary s = SummariseCondition(m.values[c]);
+        if (s.n > 0) {
+          std::printf(" %s %.3f (n %d)", data.plan.conditions[c].name.c_str(), s.median, s.n);
+        }
+      }
+      std::string significant;
+      for (const PairTest& p : PairTests(m)) {
+        if (p.holm <= 0.05) {
+          significant += (significant.empty() ? "" : ", ") + data.plan.conditions[p.a].name +
+                         " vs " + data.plan.conditions[p.b].name;
+        }
+      }
+      std::printf("; Holm p ≤ 0.05: %s\n", significant.empty() ? "none" : significant.c_str());
+    }
+    for (const std::string& name : task.left_out) {
+      std::printf("  %s, %s: no data\n", task.task.c_str(), name.c_str());
+    }
+  }
+  if (!flags.plot) return 0;
+  if (std::all_of(data.tasks.begin(), data.tasks.end(),
+                  [](const StudyTaskResults& t) { return t.measures.empty(); })) {
+    std::fprintf(stderr, "cred-report: no measure has data: no figure; tables %s.md\n",
+                 flags.out.c_str());
+    return 0;
+  }
+  const std::string png = GnuplotHasTerminal("pngcairo") ? "pngcairo" : "png truecolor";
+  PlotStudy(flags, data, png);
+  std::fprintf(stderr, "cred-report: %s.png, %s.svg, tables %s.md\n", flags.out.c_str(),
+               flags.out.c_str(), flags.out.c_str());
+  return 0;
+}
+
 }  // namespace
 }  // namespace cred
 
@@ -384,15 +836,27 @@ int main(int argc, char** argv) {
   CLI::App app{"cred-report: figures (PNG and SVG, via gnuplot) and a table from "
                "cred-experiment's CSV: accuracy versus round, mean with a 95 % confidence band "
                "across users, one panel per experiment (baselines, ablations, domain "
-               "randomisation)"};
+               "randomisation).\n"
+               "cred-report --study --db FILE [--study-id ID] -o PREFIX: a user study's analysis "
+               "from its session database (read only): per task, measure (reward correlation = "
+               "the accuracy of the last round with one in the condition's session, raw TLX = the "
+               "mean of the six NASA-TLX scales, each "
+               "Likert item) and condition the n, median and IQR; for each pair of conditions a "
+               "two-sided paired Wilcoxon signed-rank test with Holm-Bonferroni correction; "
+               "writes <out>.md (tables) and <out>.png, <out>.svg (box plots)"};
   cred::ReportFlags f;
-  app.add_option("csv", f.csv, "cred-experiment's CSV")->required();
+  app.add_option("csv", f.csv, "cred-experiment's CSV (not with --study)");
   app.add_option("-o,--out", f.out,
-                 "Output prefix: writes <out>.png, <out>.svg, <out>.md (table), <out>.dat and "
-                 "<out>.gp (gnuplot data and script)")
+                 "Output prefix: writes <out>.png, <out>.svg, <out>.md (table), and without "
+                 "--study <out>.dat and <out>.gp (gnuplot data and script)")
       ->required();
+  app.add_flag("--study", f.study, "Analyse a user study from --db instead of a CSV");
+  app.add_option("--db", f.db, "--study: the session database holding the study");
+  app.add_option("--study-id", f.study_id,
+                 "--study: the study to analyse (default: the only one in --db)");
   app.add_option("--title", f.title,
-                 "Figure title (default: the domain, from the session ids, e.g. \"Lunar Lander\")");
+                 "Figure title (default: the domain, from the session ids, e.g. \"Lunar "
+                 "Lander\"; with --study the study's name)");
   app.add_option("--checkpoint", f.checkpoint, "The table's accuracy column at this round")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
@@ -400,12 +864,21 @@ int main(int argc, char** argv) {
   app.add_flag("--table-only", table_only, "Only the table, no figures (no gnuplot needed)");
   try {
     app.parse(argc, argv);
+    if (f.study) {
+      if (f.db.empty()) throw CLI::RequiredError("--db (with --study)");
+      if (!f.csv.empty()) throw CLI::ValidationError("csv", "a CSV is not read with --study");
+    } else {
+      if (f.csv.empty()) throw CLI::RequiredError("csv");
+      if (!f.db.empty() || !f.study_id.empty()) {
+        throw CLI::ValidationError("--db", "--db and --study-id need --study");
+      }
+    }
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
   f.plot = !table_only;
   try {
-    return cred::Run(f);
+    return f.study ? cred::RunStudy(f) : cred::Run(f);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cred-report: error: %s\n", e.what());
     return 2;
