@@ -401,8 +401,9 @@ struct StudyMeasure {
   double low = 0, high = 1;  // the scale's range, for the figure's y axis
   // The values the signed-rank test sees are value * test_scale: raw TLX is
   // tested on the sum of its six scales, whose ranks are the mean's, so that
-  // ties between differences stay exact (13/6 − 10/6 need not equal
-  // 7/6 − 4/6 in doubles, and WilcoxonSignedRank ties only equal doubles).
+  // ties between differences stay exact (in doubles 13/6 − 10/6 is not
+  // −(9/6 − 12/6), and WilcoxonSignedRank ties only equal doubles). (s/6)·6
+  // is s exactly for integers of this size.
   double test_scale = 1;
   std::vector<std::map<int, double>> values;  // [condition] participant -> value
 };
