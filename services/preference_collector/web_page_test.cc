@@ -152,5 +152,85 @@ TEST(WebPageTest, TheEndIsShownAndRefusesAnswers) {
   EXPECT_EQ(State(page)["round"], 0);
 }
 
+WebStep Questionnaire(int id) {
+  WebStep step;
+  step.id = id;
+  step.kind = "questionnaire";
+  step.title = "About the part you just finished";
+  step.items = {{"tlx", "effort", "Effort", 7, "very low", "very high"},
+                {"ease", "rating", "It was easy", 5, "no", "yes"}};
+  return step;
+}
+
+HttpReply Step(WebPage& page, const json& body) {
+  return page.Handle("POST", "/api/step", body.dump());
+}
+
+json Rated(int id, int effort, int ease) {
+  return {{"id", id},
+          {"values", {{{"questionnaire", "tlx"}, {"item", "effort"}, {"value", effort}},
+                      {{"questionnaire", "ease"}, {"item", "rating"}, {"value", ease}}}}};
+}
+
+TEST(WebPageTest, AStudyStepIsShownAndTakesOneCompleteValidAnswer) {
+  WebPage page;
+  page.ShowStep(Questionnaire(4));
+  const json s = State(page);
+  EXPECT_EQ(s["phase"], "step");
+  EXPECT_EQ(s["step"]["id"], 4);
+  EXPECT_EQ(s["step"]["items"][1]["points"], 5);
+  // Incomplete, out of range, for another item or another step: refused.
+  EXPECT_EQ(Step(page, {{"id", 4}, {"values", json::array()}}).status, 400);
+  EXPECT_THAT(Step(page, Rated(4, 8, 3)).body, HasSubstr("rated 1..7"));
+  EXPECT_EQ(Step(page, Rated(4, 0, 3)).status, 400);
+  json wrong_item = Rated(4, 2, 3);
+  wrong_item["values"][0]["item"] = "frustration";
+  EXPECT_EQ(Step(page, wrong_item).status, 400);
+  EXPECT_EQ(Step(page, Rated(3, 2, 3)).status, 409);
+  EXPECT_EQ(page.Handle("POST", "/api/step", "{not json").status, 400);
+  EXPECT_FALSE(page.WaitForStep(4, std::chrono::milliseconds(0)).has_value());
+  // The answer is taken once; the same again is acknowledged, another refused.
+  EXPECT_EQ(Step(page, Rated(4, 2, 3)).status, 200);
+  EXPECT_EQ(json::parse(Step(page, Rated(4, 2, 3)).body)["repeat"], true);
+  EXPECT_EQ(Step(page, Rated(4, 2, 4)).status, 409);
+  EXPECT_EQ(State(page)["phase"], "waiting");
+  const auto answer = page.WaitForStep(4, std::chrono::milliseconds(0));
+  ASSERT_TRUE(answer.has_value());
+  ASSERT_EQ(answer->values.size(), 2u);
+  EXPECT_EQ(answer->values[0].value, 2);
+  EXPECT_EQ(answer->values[1].item, "rating");
+  EXPECT_EQ(answer->values[1].value, 3);
+}
+
+TEST(WebPageTest, AParticipantIdIsCheckedAndAnEarlierSessionsAnswerRefused) {
+  WebPage page;
+  WebStep consent;
+  consent.id = 1;
+  consent.kind = "consent";
+  consent.ask_participant_id = true;
+  page.ShowStep(consent);
+  EXPECT_EQ(Step(page, {{"id", 1}, {"participant_id", "a b<script>"}}).status, 400);
+  EXPECT_EQ(Step(page, {{"id", 1}, {"participant_id", std::string(65, 'x')}}).status, 400);
+  EXPECT_EQ(Step(page, {{"id", 1}, {"participant_id", "P-07_b.2"}}).status, 200);
+  EXPECT_EQ(page.WaitForStep(1, std::chrono::milliseconds(0))->participant_id, "P-07_b.2");
+
+  // Round 1 of one session, then round 1 of the next: an answer sent for
+  // the first (a late retry) is not taken for the second.
+  page.NewSession();
+  const int first = State(page)["session"];
+  page.Show(Query(1));
+  EXPECT_EQ(page.Handle("POST", "/api/answer",
+                        json{{"round", 1}, {"choice", "A"}, {"session", first}}.dump())
+                .status,
+            200);
+  page.NewSession();
+  page.Show(Query(1));
+  const HttpReply late = page.Handle(
+      "POST", "/api/answer", json{{"round", 1}, {"choice", "A"}, {"session", first}}.dump());
+  EXPECT_EQ(late.status, 409);
+  EXPECT_THAT(late.body, HasSubstr("earlier session"));
+  EXPECT_FALSE(page.WaitForAnswer(1, std::chrono::milliseconds(0)).has_value());
+}
+
 }  // namespace
 }  // namespace cred
