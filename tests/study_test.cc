@@ -120,6 +120,11 @@ TEST_F(StudyTest, ThreePeopleTakeTheWholeStudyInChromium) {
                     .get<std::string>()
                     .find(plan.tasks[t].instructions),
                 std::string::npos);
+      // An assigned id is told, so a participant who stops can come back.
+      EXPECT_NE(browser->Run("return document.querySelector('#step').innerText;")
+                    .get<std::string>()
+                    .find(std::string("participant id is ") + (p == 1 ? "alice" : p == 0 ? "P01" : "P03")),
+                std::string::npos);
       browser->Click("#step-submit");
       for (size_t c = 0; c < plan.conditions.size(); ++c) {
         for (int k = 1; k <= plan.queries_per_condition; ++k) {

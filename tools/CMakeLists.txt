@@ -36,9 +36,11 @@ add_executable(cred-log cred_log.cc)
 target_link_libraries(cred-log PRIVATE cred_recorder CLI11::CLI11)
 
 # cred-report --study on a study database made with the real stores.
-add_executable(cred_report_study_test cred_report_study_test.cc)
-target_link_libraries(cred_report_study_test PRIVATE cred_common GTest::gtest GTest::gtest_main)
-target_compile_definitions(cred_report_study_test PRIVATE
-  CRED_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CRED_BINARY_DIR="${PROJECT_BINARY_DIR}")
-add_dependencies(cred_report_study_test cred-report)
-add_test(NAME cred_report_study_test COMMAND cred_report_study_test)
+if(CRED_BUILD_TESTS)
+  add_executable(cred_report_study_test cred_report_study_test.cc)
+  target_link_libraries(cred_report_study_test PRIVATE cred_common GTest::gtest GTest::gtest_main)
+  target_compile_definitions(cred_report_study_test PRIVATE
+    CRED_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CRED_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  add_dependencies(cred_report_study_test cred-report)
+  add_test(NAME cred_report_study_test COMMAND cred_report_study_test)
+endif()

@@ -275,7 +275,9 @@ bool StudyRunner::RunParticipant(const Participant& p, Summary* summary) {
           instructions.text = plan_.tasks[static_cast<size_t>(planned.task)].instructions +
                               "\n\nYou will be asked " + std::to_string(num_conditions) +
                               " times to answer " + std::to_string(plan_.queries_per_condition) +
-                              " questions, each time followed by a short questionnaire.";
+                              " questions, each time followed by a short questionnaire.\n\nYour "
+                              "participant id is " + p.record.label +
+                              ": with it you can continue later where you stopped.";
           instructions.button = "Start";
           if (!AskStep(instructions, options_.step_timeout_ms)) return false;
         }
