@@ -14,6 +14,7 @@
 #include <string>
 
 #include "domains/navigation/navigation_domain.h"
+#include "domains/navigation/simple_route_planner.h"
 #include "common/splitmix.h"
 #include "domains/navigation/synthetic_city.h"
 
@@ -156,7 +157,7 @@ void BM_PlanAguascalientesBound(benchmark::State& state) {
 }
 BENCHMARK(BM_PlanAguascalientesBound)->Arg(115)->Arg(125)->Arg(130)->Unit(benchmark::kMillisecond);
 
-void BM_PlanSyntheticCity10k(benchmark::State& state) {
+const NavigationDomain& SyntheticCity10k() {
   static const NavigationDomain domain(
       [] {
         SyntheticCityOptions city;
@@ -165,11 +166,37 @@ void BM_PlanSyntheticCity10k(benchmark::State& state) {
         return MakeSyntheticCity(city);
       }(),
       NavigationDomain::Options{});
+  return domain;
+}
+
+void BM_PlanSyntheticCity10k(benchmark::State& state) {
+  const NavigationDomain& domain = SyntheticCity10k();
   // No route figures: 500 more plans would take too long here.
   static const MapFigures figures = Measure(domain, false);
   PlanLoop(state, domain, figures);
 }
 BENCHMARK(BM_PlanSyntheticCity10k)->Unit(benchmark::kMillisecond);
+
+// One of PlanLoop's 16 (θ, w) on the city (the argument: its index), to see
+// which cases dominate the mean; the planner's search nodes as a counter.
+void BM_PlanSyntheticCity10kCase(benchmark::State& state) {
+  const NavigationDomain& domain = SyntheticCity10k();
+  SplitMix64 rng(1);  // PlanLoop's draws
+  std::shared_ptr<const Environment> env;
+  Eigen::VectorXd w;
+  for (int i = 0; i <= state.range(0); ++i) {
+    Eigen::VectorXd theta(domain.parameter_space().dim());
+    for (int k = 0; k < theta.size(); ++k) theta[k] = rng.Uniform();
+    env = domain.MakeEnvironment(theta);
+    w = RandomUnit(rng, domain.feature_dim());
+  }
+  const std::vector<double> rewards = domain.EdgeRewards(*env, w);
+  const SimpleRoutePlanner planner(domain.graph(), domain.start_node(), domain.goal_node(), domain.max_length_m());
+  int64_t expansions = 0;
+  for (auto _ : state) expansions = planner.Best(rewards).expansions;
+  state.counters["expansions"] = static_cast<double>(expansions);
+}
+BENCHMARK(BM_PlanSyntheticCity10kCase)->DenseRange(0, 15)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace cred
