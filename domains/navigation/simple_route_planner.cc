@@ -21,6 +21,16 @@ constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr double kLambdaSteps[] = {0.0, 1.0 / 16, 1.0 / 4, 1.0, 4.0};
 constexpr int kNumLambdas = static_cast<int>(std::size(kLambdaSteps));
 
+// Aspiration thresholds, as fractions of the gap between the root's bound and
+// the first incumbent below the bound: the search first looks only for routes
+// above root bound − fraction × gap, widening by √2 until one is found. The
+// optimum is usually within a tenth of the gap of the bound, and the number
+// of search nodes roughly triples with each widening, so starting narrow
+// costs little and the last, successful round prunes against a threshold
+// near the optimum instead of climbing there from the first incumbent.
+constexpr int kNumAspirations = 12;
+constexpr double kFirstAspiration = 1.0 / 64;
+
 using Item = std::pair<double, int>;
 using MinQueue = std::priority_queue<Item, std::vector<Item>, std::greater<Item>>;
 
@@ -374,14 +384,37 @@ SimpleRoutePlanner::Route SimpleRoutePlanner::Search(const std::vector<double>& 
       children.resize(first);
     }
   };
-  Dfs dfs{*this, edge_rewards, upper_bound, tolerance, visited, best, best_reward, prefix.edges, {}};
   double prefix_reward = 0.0;
   for (int e : prefix.edges) prefix_reward += edge_rewards[e];
   if (!best.edges.empty() || prefix.end == goal_) {
     best.edges.insert(best.edges.begin(), prefix.edges.begin(), prefix.edges.end());
   }
   best_reward += prefix_reward;
-  dfs.Visit(prefix.end, prefix.budget_m, prefix_reward);
+  // Aspiration rounds (see kNumAspirations): a round that finds a route
+  // above its threshold has pruned only branches that cannot beat that
+  // route, so its best is the optimum; a round that finds none proves the
+  // optimum is at most the threshold. The last round is the plain search.
+  const double root_bound =
+      prefix.end == goal_ ? prefix_reward : prefix_reward + upper_bound(prefix.end, prefix.budget_m);
+  const double gap = root_bound - best_reward;
+  int64_t expansions = 0;
+  double fraction = kFirstAspiration;
+  for (int round = 0; round <= kNumAspirations; ++round, fraction *= std::sqrt(2.0)) {
+    const bool last = round == kNumAspirations || !(gap > tolerance && gap < kInfinity);
+    const double threshold = last ? best_reward : root_bound - fraction * gap;
+    if (!last && threshold <= best_reward) continue;
+    Route found;
+    double found_reward = threshold;
+    Dfs dfs{*this, edge_rewards, upper_bound, tolerance, visited, found, found_reward, prefix.edges, {}};
+    dfs.Visit(prefix.end, prefix.budget_m, prefix_reward);
+    expansions += dfs.expansions;
+    if (found_reward > threshold) {
+      best_reward = found_reward;
+      best.edges = std::move(found.edges);
+      break;
+    }
+    if (last) break;
+  }
   CRED_CHECK_ARG(best_reward > -kInfinity,
                  "no simple route to the goal continues the route's first " << prefix.edges.size() << " edges");
   best.reward = 0.0;
@@ -390,7 +423,7 @@ SimpleRoutePlanner::Route SimpleRoutePlanner::Search(const std::vector<double>& 
     best.reward += edge_rewards[e];
     best.length_m += edge_length_[e];
   }
-  best.expansions = dfs.expansions;
+  best.expansions = expansions;
   return best;
 }
 
