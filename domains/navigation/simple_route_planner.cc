@@ -24,12 +24,18 @@ constexpr int kNumLambdas = static_cast<int>(std::size(kLambdaSteps));
 // Aspiration thresholds, as fractions of the gap between the root's bound and
 // the first incumbent below the bound: the search first looks only for routes
 // above root bound − fraction × gap, widening by √2 until one is found. The
-// optimum is usually within a tenth of the gap of the bound, and the number
-// of search nodes roughly triples with each widening, so starting narrow
-// costs little and the last, successful round prunes against a threshold
-// near the optimum instead of climbing there from the first incumbent.
+// optimum is usually within a tenth of the gap of the bound (city, 10,000
+// nodes), and the search nodes grow several-fold with each widening, so
+// starting narrow costs little and the last, successful round prunes
+// against a threshold near the optimum instead of climbing there from the
+// first incumbent.
 constexpr int kNumAspirations = 12;
 constexpr double kFirstAspiration = 1.0 / 64;
+
+// Finished subtrees remembered per node, and the smallest subtree (in search
+// nodes) worth remembering: checking a memo costs about one search node.
+constexpr int kMemoSlots = 32;
+constexpr int64_t kMemoMinSubtree = 256;
 
 using Item = std::pair<double, int>;
 using MinQueue = std::priority_queue<Item, std::vector<Item>, std::greater<Item>>;
@@ -171,6 +177,34 @@ SimpleRoutePlanner::SimpleRoutePlanner(const StreetGraph& graph, int start, int 
   for (int v = 0; v < n; ++v)
     if (keep[v]) route_nodes_.push_back(v);
   num_route_nodes_ = static_cast<int>(route_nodes_.size());
+
+  // Planar coordinates (equirectangular about the route nodes' mean latitude)
+  // scaled so that no edge is shorter than the straight line between its
+  // ends: then no route is shorter than the line between any two of its nodes.
+  {
+    double mean_lat = 0.0;
+    for (int v : route_nodes_) mean_lat += graph.nodes[v].position.lat;
+    mean_lat /= std::max(1, num_route_nodes_);
+    constexpr double kRadiansToMetres = 6371000.0 * 3.14159265358979323846 / 180.0;
+    const double cos_lat = std::cos(mean_lat * 3.14159265358979323846 / 180.0);
+    node_x_.assign(n, 0.0);
+    node_y_.assign(n, 0.0);
+    for (int v : route_nodes_) {
+      node_x_[v] = graph.nodes[v].position.lon * kRadiansToMetres * cos_lat;
+      node_y_[v] = graph.nodes[v].position.lat * kRadiansToMetres;
+    }
+    double scale = 1.0;
+    for (int e : kept_edges) {
+      const double line = std::hypot(node_x_[edge_from_[e]] - node_x_[edge_to_[e]],
+                                     node_y_[edge_from_[e]] - node_y_[edge_to_[e]]);
+      if (line > 0.0) scale = std::min(scale, edge_length_[e] / line);
+    }
+    scale *= 1.0 - 1e-9;  // rounding in the sums along a route
+    for (int v : route_nodes_) {
+      node_x_[v] *= scale;
+      node_y_[v] *= scale;
+    }
+  }
 
   // Shortest length to the goal within the route nodes (the peeling cannot
   // lengthen it: a shortest route is simple, so it uses no dead-end chain).
@@ -347,6 +381,65 @@ SimpleRoutePlanner::Route SimpleRoutePlanner::Search(const std::vector<double>& 
     std::vector<int> path;
     std::vector<Child> children;  // a stack: each level's children after its parent's
     int64_t expansions = 0;
+    // Finished subtrees (see Remember), up to kMemoSlots a node, the oldest
+    // replaced first: in a grid many prefixes reach the same node with the
+    // same recent nodes, and their completions are the same searches.
+    struct Memo {
+      double budget = 0.0;
+      double gain = 0.0;
+      std::vector<int> relevant;  // visited nodes a completion could have touched
+    };
+    std::vector<std::vector<Memo>> memo;  // by node; allocated on the first Remember
+    std::vector<int> memo_next;           // the slot each full node overwrites next
+
+    // Visited nodes that some completion from v within `budget` could touch:
+    // those whose straight-line distance from v plus shortest length to the
+    // goal fits the budget.
+    bool Relevant(int v, int x, double budget) const {
+      const double reach = budget - planner.to_goal_m_[x];
+      const double dx = planner.node_x_[v] - planner.node_x_[x], dy = planner.node_y_[v] - planner.node_y_[x];
+      return reach >= 0.0 && dx * dx + dy * dy <= reach * reach;
+    }
+
+    // After v's subtree: no completion from v that avoids the visited nodes
+    // and fits the budget gains more than best_reward − reward (beyond the
+    // tolerance), since each was either searched or cut against a best no
+    // higher than now. A later prefix ending at v with no more budget and
+    // every such node visited has only such completions (Dominated).
+    void Remember(int v, double budget, double reward) {
+      if (memo.empty()) {
+        memo.resize(planner.num_nodes_);
+        memo_next.assign(planner.num_nodes_, 0);
+      }
+      std::vector<Memo>& slots = memo[v];
+      Memo* slot;
+      if (static_cast<int>(slots.size()) < kMemoSlots) {
+        slot = &slots.emplace_back();
+      } else {
+        slot = &slots[memo_next[v]];
+        memo_next[v] = (memo_next[v] + 1) % kMemoSlots;
+      }
+      Memo& m = *slot;
+      m.budget = budget;
+      m.gain = best_reward - reward;
+      m.relevant.clear();
+      // Latest first: a later prefix most likely differs in its recent nodes.
+      for (auto e = path.rbegin(); e != path.rend(); ++e) {
+        const int x = planner.edge_to_[*e];
+        if (x != v && Relevant(v, x, budget)) m.relevant.push_back(x);
+      }
+      if (Relevant(v, planner.start_, budget)) m.relevant.push_back(planner.start_);
+    }
+
+    bool Dominated(int v, double budget, double reward) const {
+      if (memo.empty()) return false;
+      for (const Memo& m : memo[v]) {
+        if (!(budget <= m.budget) || reward + m.gain > best_reward) continue;
+        if (std::all_of(m.relevant.begin(), m.relevant.end(), [&](int x) { return visited[x] != 0; }))
+          return true;
+      }
+      return false;
+    }
 
     void Visit(int v, double budget, double reward) {
       ++expansions;
@@ -357,6 +450,8 @@ SimpleRoutePlanner::Route SimpleRoutePlanner::Search(const std::vector<double>& 
         }
         return;
       }
+      if (Dominated(v, budget, reward)) return;
+      const int64_t expansions_before = expansions;
       const size_t first = children.size();
       for (int i = planner.out_offsets_[v]; i < planner.out_offsets_[v + 1]; ++i) {
         const int e = planner.out_edges_[i];
@@ -382,6 +477,7 @@ SimpleRoutePlanner::Route SimpleRoutePlanner::Search(const std::vector<double>& 
         visited[u] = 0;
       }
       children.resize(first);
+      if (expansions - expansions_before >= kMemoMinSubtree) Remember(v, budget, reward);
     }
   };
   double prefix_reward = 0.0;
@@ -405,7 +501,7 @@ SimpleRoutePlanner::Route SimpleRoutePlanner::Search(const std::vector<double>& 
     if (!last && threshold <= best_reward) continue;
     Route found;
     double found_reward = threshold;
-    Dfs dfs{*this, edge_rewards, upper_bound, tolerance, visited, found, found_reward, prefix.edges, {}};
+    Dfs dfs{*this, edge_rewards, upper_bound, tolerance, visited, found, found_reward, prefix.edges, {}, 0, {}, {}};
     dfs.Visit(prefix.end, prefix.budget_m, prefix_reward);
     expansions += dfs.expansions;
     if (found_reward > threshold) {

@@ -26,15 +26,28 @@
 //   shortest-length route and each D_λ's route) that fits the bound. When no
 //   edge has positive reward, D_0's route is the best route of any length,
 //   so if it fits the bound the search ends at the root.
+// * Aspiration: the search first runs against a threshold just below the
+//   root's bound instead of the incumbent, lowering it by factors of √2 of
+//   the bound–incumbent gap until a round finds a route above it (that
+//   round's best is then the optimum: it cut only what could not beat it).
+//   The optimum is usually much nearer the bound than the first incumbent.
+// * Dominance: after searching the subtree below a prefix ending at v, no
+//   completion from v within its budget that avoids its visited nodes beats
+//   best − reward(prefix). A later prefix ending at v with no more budget,
+//   with the same or more visited among the nodes such a completion could
+//   touch (straight-line distance from v plus length to the goal within the
+//   budget), is cut when its reward plus that gain does not beat the best.
+//   Up to 32 such memos a node (subtrees of ≥ 256 search nodes).
 //
 // Being exact, the search takes time exponential in the worst case, and it
 // varies with the rewards by orders of magnitude: microseconds when no edge
 // pays, far more when many near-best routes must be ruled out (a grid city
 // corner to corner, a loose bound); docs/domain-navigation.md has figures.
 //
-// Children are tried best bound first; a route replaces the incumbent only
-// when its reward is higher by more than a relative 1e-12, so ties go to the
-// route found first and equal inputs give equal routes. All methods are const
+// Children are tried best bound first; a route replaces the incumbent (or
+// the aspiration threshold) only when its reward is higher by more than a
+// relative 1e-12, so ties go to the route found first and equal inputs give
+// equal routes. All methods are const
 // and keep their scratch space local: concurrent calls are safe.
 
 #include <cstdint>
@@ -102,6 +115,9 @@ class SimpleRoutePlanner {
   std::vector<int> out_offsets_, out_edges_;
   std::vector<int> in_offsets_, in_edges_;
   std::vector<int> route_nodes_;
+  // Planar node positions in metres, scaled so that the distance between two
+  // nodes is at most the length of any route between them.
+  std::vector<double> node_x_, node_y_;
 };
 
 }  // namespace cred

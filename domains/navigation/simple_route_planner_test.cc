@@ -165,6 +165,29 @@ TEST(SimpleRoutePlanner, MatchesBruteForceOnSyntheticCities) {
   }
 }
 
+// A full 6 × 6 grid with a loose bound: searches of thousands of nodes, so
+// finished subtrees are remembered and later prefixes cut by them.
+TEST(SimpleRoutePlanner, MatchesBruteForceOnAFullGrid) {
+  SyntheticCityOptions city;
+  city.blocks = 5;
+  city.missing_street_fraction = 0.0;
+  const StreetGraph g = MakeSyntheticCity(city);
+  const int goal = g.num_nodes() - 1;
+  const double bound = 1.6 * ShortestMeters(g, 0, goal);
+  const SimpleRoutePlanner planner(g, 0, goal, bound);
+  SplitMix64 rng(7);
+  int64_t most = 0;
+  for (int i = 0; i < 24; ++i) {
+    const std::vector<double> reward = RandomRewards(g, rng, i);
+    const BruteForce brute = Enumerate(g, reward, 0, goal, bound);
+    const SimpleRoutePlanner::Route route = planner.Best(reward);
+    ExpectValidRoute(g, planner, reward, route);
+    EXPECT_NEAR(route.reward, brute.best, 1e-9 * (1 + std::abs(brute.best))) << "draw " << i;
+    most = std::max(most, route.expansions);
+  }
+  EXPECT_GT(most, 2000);
+}
+
 // With rewards ≤ 0 the answer is the Dijkstra route on cost −r when it fits.
 TEST(SimpleRoutePlanner, NonPositiveRewardsGiveTheDijkstraRoute) {
   SyntheticCityOptions city;
