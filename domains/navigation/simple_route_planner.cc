@@ -30,6 +30,7 @@ constexpr int kNumLambdas = static_cast<int>(std::size(kLambdaSteps));
 // against a threshold near the optimum instead of climbing there from the
 // first incumbent.
 constexpr int kNumAspirations = 12;
+constexpr int64_t kPlainSearchNodes = 2000;
 constexpr double kFirstAspiration = 1.0 / 64;
 
 // Finished subtrees remembered per node, and the smallest subtree (in search
@@ -381,6 +382,7 @@ SimpleRoutePlanner::Route SimpleRoutePlanner::Search(const std::vector<double>& 
     std::vector<int> path;
     std::vector<Child> children;  // a stack: each level's children after its parent's
     int64_t expansions = 0;
+    int64_t limit = std::numeric_limits<int64_t>::max();  // search nodes; beyond it the search stops
     // Finished subtrees (see Remember), up to kMemoSlots a node, the oldest
     // replaced first: in a grid many prefixes reach the same node with the
     // same recent nodes, and their completions are the same searches.
@@ -466,7 +468,7 @@ SimpleRoutePlanner::Route SimpleRoutePlanner::Search(const std::vector<double>& 
       std::sort(children.begin() + first, children.end(), [](const Child& a, const Child& b) {
         return a.bound > b.bound || (a.bound == b.bound && a.edge < b.edge);
       });
-      for (size_t c = first; c < children.size(); ++c) {
+      for (size_t c = first; c < children.size() && expansions <= limit; ++c) {
         if (children[c].bound <= best_reward + tolerance) break;  // sorted: the rest cannot beat it
         const int e = children[c].edge;
         const int u = planner.edge_to_[e];
@@ -477,7 +479,7 @@ SimpleRoutePlanner::Route SimpleRoutePlanner::Search(const std::vector<double>& 
         visited[u] = 0;
       }
       children.resize(first);
-      if (expansions - expansions_before >= kMemoMinSubtree) Remember(v, budget, reward);
+      if (expansions <= limit && expansions - expansions_before >= kMemoMinSubtree) Remember(v, budget, reward);
     }
   };
   double prefix_reward = 0.0;
@@ -486,22 +488,32 @@ SimpleRoutePlanner::Route SimpleRoutePlanner::Search(const std::vector<double>& 
     best.edges.insert(best.edges.begin(), prefix.edges.begin(), prefix.edges.end());
   }
   best_reward += prefix_reward;
-  // Aspiration rounds (see kNumAspirations): a round that finds a route
-  // above its threshold has pruned only branches that cannot beat that
-  // route, so its best is the optimum; a round that finds none proves the
-  // optimum is at most the threshold. The last round is the plain search.
+  // Most searches are small: first the plain search, stopped after
+  // kPlainSearchNodes; if it stops, aspiration rounds (see kNumAspirations)
+  // from the best route it found. A round that finds a route above its
+  // threshold has cut only branches that cannot beat that route, so its best
+  // is the optimum; a round that finds none proves the optimum is at most the
+  // threshold. The last round is the plain search.
   const double root_bound =
       prefix.end == goal_ ? prefix_reward : prefix_reward + upper_bound(prefix.end, prefix.budget_m);
-  const double gap = root_bound - best_reward;
   int64_t expansions = 0;
+  {
+    Dfs dfs{*this, edge_rewards, upper_bound, tolerance, visited, best, best_reward, prefix.edges, {}, 0,
+            kPlainSearchNodes, {}, {}};
+    dfs.Visit(prefix.end, prefix.budget_m, prefix_reward);
+    expansions = dfs.expansions;
+  }
+  const bool stopped = expansions > kPlainSearchNodes;
+  const double gap = root_bound - best_reward;
   double fraction = kFirstAspiration;
-  for (int round = 0; round <= kNumAspirations; ++round, fraction *= std::sqrt(2.0)) {
+  for (int round = 0; stopped && round <= kNumAspirations; ++round, fraction *= std::sqrt(2.0)) {
     const bool last = round == kNumAspirations || !(gap > tolerance && gap < kInfinity);
     const double threshold = last ? best_reward : root_bound - fraction * gap;
     if (!last && threshold <= best_reward) continue;
     Route found;
     double found_reward = threshold;
-    Dfs dfs{*this, edge_rewards, upper_bound, tolerance, visited, found, found_reward, prefix.edges, {}, 0, {}, {}};
+    Dfs dfs{*this, edge_rewards, upper_bound, tolerance, visited, found, found_reward, prefix.edges, {}, 0,
+            std::numeric_limits<int64_t>::max(), {}, {}};
     dfs.Visit(prefix.end, prefix.budget_m, prefix_reward);
     expansions += dfs.expansions;
     if (found_reward > threshold) {

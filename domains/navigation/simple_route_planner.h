@@ -26,11 +26,12 @@
 //   shortest-length route and each D_λ's route) that fits the bound. When no
 //   edge has positive reward, D_0's route is the best route of any length,
 //   so if it fits the bound the search ends at the root.
-// * Aspiration: the search first runs against a threshold just below the
-//   root's bound instead of the incumbent, lowering it by factors of √2 of
-//   the bound–incumbent gap until a round finds a route above it (that
-//   round's best is then the optimum: it cut only what could not beat it).
-//   The optimum is usually much nearer the bound than the first incumbent.
+// * Aspiration: a search that outgrows 2000 search nodes is stopped and
+//   rerun against a threshold just below the root's bound instead of the
+//   incumbent, lowered by factors of √2 of the bound–incumbent gap until a
+//   round finds a route above it (that round's best is then the optimum: it
+//   cut only what could not beat it). The optimum is usually much nearer
+//   the bound than the first incumbent.
 // * Dominance: after searching the subtree below a prefix ending at v, no
 //   completion from v within its budget that avoids its visited nodes beats
 //   best − reward(prefix). A later prefix ending at v with no more budget,

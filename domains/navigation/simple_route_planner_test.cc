@@ -166,7 +166,9 @@ TEST(SimpleRoutePlanner, MatchesBruteForceOnSyntheticCities) {
 }
 
 // A full 6 × 6 grid with a loose bound: searches of thousands of nodes, so
-// finished subtrees are remembered and later prefixes cut by them.
+// finished subtrees are remembered and later prefixes cut by them, and some
+// searches outgrow the plain first search (2000 nodes) and go on in
+// aspiration rounds.
 TEST(SimpleRoutePlanner, MatchesBruteForceOnAFullGrid) {
   SyntheticCityOptions city;
   city.blocks = 5;
