@@ -34,7 +34,10 @@ constexpr int64_t kPlainSearchNodes = 2000;
 constexpr double kFirstAspiration = 1.0 / 64;
 
 // Finished subtrees remembered per node, and the smallest subtree (in search
-// nodes) worth remembering: checking a memo costs about one search node.
+// nodes) worth remembering. Tuned on the 10,000-node city: fewer slots or
+// smaller subtrees cut less per second (recording scans the whole prefix);
+// 128 slots cut 4× more search nodes on its hardest case but saved little
+// time, as every visit checks every slot of its node.
 constexpr int kMemoSlots = 32;
 constexpr int64_t kMemoMinSubtree = 256;
 
