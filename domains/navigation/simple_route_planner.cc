@@ -21,6 +21,26 @@ constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr double kLambdaSteps[] = {0.0, 1.0 / 16, 1.0 / 4, 1.0, 4.0};
 constexpr int kNumLambdas = static_cast<int>(std::size(kLambdaSteps));
 
+// Aspiration thresholds, as fractions of the gap between the root's bound and
+// the first incumbent below the bound: the search first looks only for routes
+// above root bound − fraction × gap, widening by √2 until one is found. The
+// optimum is usually within a tenth of the gap of the bound (city, 10,000
+// nodes), and the search nodes grow several-fold with each widening, so
+// starting narrow costs little and the last, successful round prunes
+// against a threshold near the optimum instead of climbing there from the
+// first incumbent.
+constexpr int kNumAspirations = 12;
+constexpr int64_t kPlainSearchNodes = 2000;
+constexpr double kFirstAspiration = 1.0 / 64;
+
+// Finished subtrees remembered per node, and the smallest subtree (in search
+// nodes) worth remembering. Tuned on the 10,000-node city: fewer slots or
+// smaller subtrees cut less per second (recording scans the whole prefix);
+// 128 slots cut 4× more search nodes on its hardest case but saved little
+// time, as every visit checks every slot of its node.
+constexpr int kMemoSlots = 32;
+constexpr int64_t kMemoMinSubtree = 256;
+
 using Item = std::pair<double, int>;
 using MinQueue = std::priority_queue<Item, std::vector<Item>, std::greater<Item>>;
 
@@ -161,6 +181,34 @@ SimpleRoutePlanner::SimpleRoutePlanner(const StreetGraph& graph, int start, int 
   for (int v = 0; v < n; ++v)
     if (keep[v]) route_nodes_.push_back(v);
   num_route_nodes_ = static_cast<int>(route_nodes_.size());
+
+  // Planar coordinates (equirectangular about the route nodes' mean latitude)
+  // scaled so that no edge is shorter than the straight line between its
+  // ends: then no route is shorter than the line between any two of its nodes.
+  {
+    double mean_lat = 0.0;
+    for (int v : route_nodes_) mean_lat += graph.nodes[v].position.lat;
+    mean_lat /= std::max(1, num_route_nodes_);
+    constexpr double kRadiansToMetres = 6371000.0 * 3.14159265358979323846 / 180.0;
+    const double cos_lat = std::cos(mean_lat * 3.14159265358979323846 / 180.0);
+    node_x_.assign(n, 0.0);
+    node_y_.assign(n, 0.0);
+    for (int v : route_nodes_) {
+      node_x_[v] = graph.nodes[v].position.lon * kRadiansToMetres * cos_lat;
+      node_y_[v] = graph.nodes[v].position.lat * kRadiansToMetres;
+    }
+    double scale = 1.0;
+    for (int e : kept_edges) {
+      const double line = std::hypot(node_x_[edge_from_[e]] - node_x_[edge_to_[e]],
+                                     node_y_[edge_from_[e]] - node_y_[edge_to_[e]]);
+      if (line > 0.0) scale = std::min(scale, edge_length_[e] / line);
+    }
+    scale *= 1.0 - 1e-9;  // rounding in the sums along a route
+    for (int v : route_nodes_) {
+      node_x_[v] *= scale;
+      node_y_[v] *= scale;
+    }
+  }
 
   // Shortest length to the goal within the route nodes (the peeling cannot
   // lengthen it: a shortest route is simple, so it uses no dead-end chain).
@@ -337,6 +385,66 @@ SimpleRoutePlanner::Route SimpleRoutePlanner::Search(const std::vector<double>& 
     std::vector<int> path;
     std::vector<Child> children;  // a stack: each level's children after its parent's
     int64_t expansions = 0;
+    int64_t limit = std::numeric_limits<int64_t>::max();  // search nodes; beyond it the search stops
+    // Finished subtrees (see Remember), up to kMemoSlots a node, the oldest
+    // replaced first: in a grid many prefixes reach the same node with the
+    // same recent nodes, and their completions are the same searches.
+    struct Memo {
+      double budget = 0.0;
+      double gain = 0.0;
+      std::vector<int> relevant;  // visited nodes a completion could have touched
+    };
+    std::vector<std::vector<Memo>> memo;  // by node; allocated on the first Remember
+    std::vector<int> memo_next;           // the slot each full node overwrites next
+
+    // Visited nodes that some completion from v within `budget` could touch:
+    // those whose straight-line distance from v plus shortest length to the
+    // goal fits the budget.
+    bool Relevant(int v, int x, double budget) const {
+      const double reach = budget - planner.to_goal_m_[x];
+      const double dx = planner.node_x_[v] - planner.node_x_[x], dy = planner.node_y_[v] - planner.node_y_[x];
+      return reach >= 0.0 && dx * dx + dy * dy <= reach * reach;
+    }
+
+    // After v's subtree: no completion from v that avoids the visited nodes
+    // and fits the budget gains more than best_reward − reward (beyond the
+    // tolerance), since each was either searched or cut against a best no
+    // higher than now. A later prefix ending at v with no more budget and
+    // every such node visited has only such completions (Dominated).
+    void Remember(int v, double budget, double reward) {
+      if (memo.empty()) {
+        memo.resize(planner.num_nodes_);
+        memo_next.assign(planner.num_nodes_, 0);
+      }
+      std::vector<Memo>& slots = memo[v];
+      Memo* slot;
+      if (static_cast<int>(slots.size()) < kMemoSlots) {
+        slot = &slots.emplace_back();
+      } else {
+        slot = &slots[memo_next[v]];
+        memo_next[v] = (memo_next[v] + 1) % kMemoSlots;
+      }
+      Memo& m = *slot;
+      m.budget = budget;
+      m.gain = best_reward - reward;
+      m.relevant.clear();
+      // Latest first: a later prefix most likely differs in its recent nodes.
+      for (auto e = path.rbegin(); e != path.rend(); ++e) {
+        const int x = planner.edge_to_[*e];
+        if (x != v && Relevant(v, x, budget)) m.relevant.push_back(x);
+      }
+      if (Relevant(v, planner.start_, budget)) m.relevant.push_back(planner.start_);
+    }
+
+    bool Dominated(int v, double budget, double reward) const {
+      if (memo.empty()) return false;
+      for (const Memo& m : memo[v]) {
+        if (!(budget <= m.budget) || reward + m.gain > best_reward) continue;
+        if (std::all_of(m.relevant.begin(), m.relevant.end(), [&](int x) { return visited[x] != 0; }))
+          return true;
+      }
+      return false;
+    }
 
     void Visit(int v, double budget, double reward) {
       ++expansions;
@@ -347,6 +455,8 @@ SimpleRoutePlanner::Route SimpleRoutePlanner::Search(const std::vector<double>& 
         }
         return;
       }
+      if (Dominated(v, budget, reward)) return;
+      const int64_t expansions_before = expansions;
       const size_t first = children.size();
       for (int i = planner.out_offsets_[v]; i < planner.out_offsets_[v + 1]; ++i) {
         const int e = planner.out_edges_[i];
@@ -361,7 +471,7 @@ SimpleRoutePlanner::Route SimpleRoutePlanner::Search(const std::vector<double>& 
       std::sort(children.begin() + first, children.end(), [](const Child& a, const Child& b) {
         return a.bound > b.bound || (a.bound == b.bound && a.edge < b.edge);
       });
-      for (size_t c = first; c < children.size(); ++c) {
+      for (size_t c = first; c < children.size() && expansions <= limit; ++c) {
         if (children[c].bound <= best_reward + tolerance) break;  // sorted: the rest cannot beat it
         const int e = children[c].edge;
         const int u = planner.edge_to_[e];
@@ -372,16 +482,50 @@ SimpleRoutePlanner::Route SimpleRoutePlanner::Search(const std::vector<double>& 
         visited[u] = 0;
       }
       children.resize(first);
+      if (expansions <= limit && expansions - expansions_before >= kMemoMinSubtree) Remember(v, budget, reward);
     }
   };
-  Dfs dfs{*this, edge_rewards, upper_bound, tolerance, visited, best, best_reward, prefix.edges, {}};
   double prefix_reward = 0.0;
   for (int e : prefix.edges) prefix_reward += edge_rewards[e];
   if (!best.edges.empty() || prefix.end == goal_) {
     best.edges.insert(best.edges.begin(), prefix.edges.begin(), prefix.edges.end());
   }
   best_reward += prefix_reward;
-  dfs.Visit(prefix.end, prefix.budget_m, prefix_reward);
+  // Most searches are small: first the plain search, stopped after
+  // kPlainSearchNodes; if it stops, aspiration rounds (see kNumAspirations)
+  // from the best route it found. A round that finds a route above its
+  // threshold has cut only branches that cannot beat that route, so its best
+  // is the optimum; a round that finds none proves the optimum is at most the
+  // threshold. The last round is the plain search.
+  const double root_bound =
+      prefix.end == goal_ ? prefix_reward : prefix_reward + upper_bound(prefix.end, prefix.budget_m);
+  int64_t expansions = 0;
+  {
+    Dfs dfs{*this, edge_rewards, upper_bound, tolerance, visited, best, best_reward, prefix.edges, {}, 0,
+            kPlainSearchNodes, {}, {}};
+    dfs.Visit(prefix.end, prefix.budget_m, prefix_reward);
+    expansions = dfs.expansions;
+  }
+  const bool stopped = expansions > kPlainSearchNodes;
+  const double gap = root_bound - best_reward;
+  double fraction = kFirstAspiration;
+  for (int round = 0; stopped && round <= kNumAspirations; ++round, fraction *= std::sqrt(2.0)) {
+    const bool last = round == kNumAspirations || !(gap > tolerance && gap < kInfinity);
+    const double threshold = last ? best_reward : root_bound - fraction * gap;
+    if (!last && threshold <= best_reward) continue;
+    Route found;
+    double found_reward = threshold;
+    Dfs dfs{*this, edge_rewards, upper_bound, tolerance, visited, found, found_reward, prefix.edges, {}, 0,
+            std::numeric_limits<int64_t>::max(), {}, {}};
+    dfs.Visit(prefix.end, prefix.budget_m, prefix_reward);
+    expansions += dfs.expansions;
+    if (found_reward > threshold) {
+      best_reward = found_reward;
+      best.edges = std::move(found.edges);
+      break;
+    }
+    if (last) break;
+  }
   CRED_CHECK_ARG(best_reward > -kInfinity,
                  "no simple route to the goal continues the route's first " << prefix.edges.size() << " edges");
   best.reward = 0.0;
@@ -390,7 +534,7 @@ SimpleRoutePlanner::Route SimpleRoutePlanner::Search(const std::vector<double>& 
     best.reward += edge_rewards[e];
     best.length_m += edge_length_[e];
   }
-  best.expansions = dfs.expansions;
+  best.expansions = expansions;
   return best;
 }
 
