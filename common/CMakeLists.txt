@@ -3,8 +3,3 @@
 cred_add_library(cred_common ${CMAKE_CURRENT_SOURCE_DIR}
   DEPS Eigen3::Eigen Ceres::ceres SQLite::SQLite3 nlohmann_json::nlohmann_json spdlog::spdlog Threads::Threads
   TEST_DEPS GTest::gmock)
-
-# The banded information-gain kernel selects with comparisons; without trapping
-# maths GCC turns them into vector blends (5× faster for widely spread rewards).
-# It changes no result: nothing here reads the floating-point exception flags.
-set_source_files_properties(information_gain.cc PROPERTIES COMPILE_OPTIONS -fno-trapping-math)

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <random>
 
@@ -41,8 +42,7 @@ double BruteForceMutualInformation(const Eigen::VectorXd& ra, const Eigen::Vecto
 }
 
 // APReL's form: Σ over both answers of Σₛ p·log₂(S·p / Σₛ p) / S.
-double AprelMutualInformation(const Eigen::VectorXd& ra, const Eigen::VectorXd& rb,
-                              double beta) {
+double AprelMutualInformation(const Eigen::VectorXd& ra, const Eigen::VectorXd& rb, double beta) {
   const double s = static_cast<double>(ra.size());
   double info = 0.0;
   for (double sign : {1.0, -1.0}) {
@@ -135,8 +135,7 @@ TEST(PairwiseInformationGainTest, EqualsPairByPair) {
 }
 
 TEST(PairwiseInformationGainTest, EqualsPairByPairForWidelySpreadRewards) {
-  // Rewards tens apart (short product runs in the factorised form) and
-  // hundreds apart (beyond its range: the direct form takes over).
+  // Rewards tens apart (in neighbouring bands) and hundreds apart (many bands).
   for (double scale : {30.0, 400.0}) {
     const Eigen::MatrixXd rewards = RandomMatrix(700, 6, scale, 8);
     const Eigen::MatrixXd pairwise = PairwiseInformationGain(rewards, 1.0);
@@ -191,6 +190,81 @@ TEST(PairwiseInformationGainTest, OneWideSampleDoesNotChangeTheOthers) {
   }
 }
 
+// The mutual information from each margin x = β(R_A − R_B) in long double:
+// σ and the entropy from e^−|x|, with neither shared exps nor bands.
+double LongDoubleMutualInformation(const Eigen::VectorXd& ra, const Eigen::VectorXd& rb,
+                                   double beta) {
+  long double sum_p = 0.0L, sum_h = 0.0L;
+  for (Eigen::Index i = 0; i < ra.size(); ++i) {
+    const long double x = static_cast<long double>(beta) *
+                          (static_cast<long double>(ra[i]) - static_cast<long double>(rb[i]));
+    const long double e = std::exp(-std::fabs(x));
+    const long double q = e / (1.0L + e);  // σ(−|x|)
+    sum_p += x >= 0.0L ? 1.0L - q : q;
+    sum_h += std::log1p(e) + std::fabs(x) * q;
+  }
+  const long double s = static_cast<long double>(ra.size());
+  const long double p = sum_p / s;
+  long double h = 0.0L;
+  if (p > 0.0L) h -= p * std::log(p);
+  if (p < 1.0L) h -= (1.0L - p) * std::log1p(-p);
+  return static_cast<double>((h - sum_h / s) / std::log(2.0L));
+}
+
+// Pairs at every distance the banded kernel tells apart: in one band, in
+// neighbouring ones, near the distance where a pair counts as decided (3 to 4
+// bands of 22.2), where drops are capped (29 bands, ≈ 640) and far beyond,
+// with S not a multiple of the kernel's groups or blocks, against the long
+// double reference.
+TEST(PairwiseInformationGainTest, EqualsLongDoubleReferenceAtEveryDistance) {
+  const int s = 301;
+  const Eigen::VectorXd base = RandomMatrix(s, 1, 3000.0, 31).col(0);
+  const double offsets[] = {0.0, 0.8, 15.0, 30.0, 55.0, 70.0, 90.0, 640.0, 700.0, -45.0, -66.0};
+  const int m = static_cast<int>(std::size(offsets));
+  Eigen::MatrixXd rewards(s, m);
+  for (int k = 0; k < m; ++k) {
+    // Each column's offset varies around its mean, so that pairs straddle
+    // band edges and the decided distance in some samples and not in others.
+    rewards.col(k) = base.array() + offsets[k] +
+                     RandomMatrix(s, 1, 0.2 * std::abs(offsets[k]) + 1.0, 40 + k).col(0).array();
+  }
+  for (double beta : {0.3, 1.0, 2.0}) {
+    const Eigen::MatrixXd pairwise = PairwiseInformationGain(rewards, beta);
+    for (int a = 0; a < m; ++a) {
+      for (int b = a + 1; b < m; ++b) {
+        const double expected = LongDoubleMutualInformation(rewards.col(a), rewards.col(b), beta);
+        EXPECT_NEAR(pairwise(a, b), expected, 1e-12)
+            << "beta " << beta << " pair " << a << "," << b;
+      }
+    }
+  }
+}
+
+// Pairs nearly decided in every sample, by margins of 25–80 or 45–155, where
+// the answer probabilities are 1e−11 to 1e−35 from certain: their tiny
+// information to within the rounding of ln t − y (1e−14), and exactly 0 for a
+// pair whose margins are all beyond the decided distance (125–180).
+TEST(PairwiseInformationGainTest, TailsOfNearlyDecidedPairs) {
+  const int s = 200;
+  Eigen::MatrixXd rewards(s, 3);
+  std::mt19937_64 engine(50);
+  std::uniform_real_distribution<double> margin(25.0, 80.0), level(-5000.0, 5000.0);
+  for (int i = 0; i < s; ++i) {
+    rewards(i, 0) = level(engine);
+    rewards(i, 1) = rewards(i, 0) - margin(engine);
+    rewards(i, 2) = rewards(i, 0) - 100.0 - margin(engine);
+  }
+  const Eigen::MatrixXd pairwise = PairwiseInformationGain(rewards);
+  for (int a = 0; a < 3; ++a) {
+    for (int b = a + 1; b < 3; ++b) {
+      EXPECT_NEAR(pairwise(a, b), LongDoubleMutualInformation(rewards.col(a), rewards.col(b), 1.0),
+                  1e-14)
+          << a << "," << b;
+    }
+  }
+  EXPECT_EQ(pairwise(0, 2), 0.0);
+}
+
 TEST(MostInformativePairTest, PicksTheLargestWithLowestPairOnTies) {
   Eigen::MatrixXd pairwise = Eigen::MatrixXd::Zero(4, 4);
   auto set = [&](int a, int b, double v) { pairwise(a, b) = pairwise(b, a) = v; };
@@ -209,7 +283,8 @@ TEST(MostInformativePairTest, PicksTheLargestWithLowestPairOnTies) {
 }
 
 TEST(MostInformativePairTest, AgreesWithExhaustiveSearchOnRealRewards) {
-  const Eigen::MatrixXd rewards = RewardMatrix(RandomMatrix(400, 4, 0.5, 6), RandomMatrix(8, 4, 1.0, 7));
+  const Eigen::MatrixXd rewards =
+      RewardMatrix(RandomMatrix(400, 4, 0.5, 6), RandomMatrix(8, 4, 1.0, 7));
   const BestPair best = MostInformativePair(PairwiseInformationGain(rewards));
   for (int a = 0; a < 8; ++a)
     for (int b = a + 1; b < 8; ++b)
