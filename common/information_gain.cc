@@ -144,7 +144,7 @@ void AddPair(Eigen::Index len, const double* e_a, const double* e_b, const doubl
       x = FromBits((u & ((uint64_t{1} << 52) - 1)) | Bits(1.0));
     }
   };
-  constexpr int kGroup = 4;  // vectors of doubles a group
+  constexpr int kGroup = 2;  // vectors of doubles a group
   constexpr int kIntLanes = sizeof(VecInt) / sizeof(int32_t);
   VecInt decided_p{};  // minus the number of decided entries with p = 1
   Eigen::Index i = 0;
@@ -154,7 +154,7 @@ void AddPair(Eigen::Index len, const double* e_a, const double* e_b, const doubl
       for (int c = 0; c < kGroup * kLanes / kIntLanes; ++c) {
         const VecInt d =
             Load<VecInt>(n_a + i + c * kIntLanes) - Load<VecInt>(n_b + i + c * kIntLanes);
-        near |= d > -kDecided && d < kDecided;
+        near |= (d > -kDecided) & (d < kDecided);
         upper += d < 0;  // A in a higher band
       }
       const auto near_bits = (VecBits)near;
