@@ -61,6 +61,8 @@ constexpr double kMaxDrop = 29.0;
 // 2^−33 allows for rounding at band edges), so a product of kRun of them stays
 // within (2^−990, 2^30]: normal.
 constexpr int kRun = 30;
+// Samples a block (PairwiseInformationGain): its working set stays in cache.
+constexpr Eigen::Index kBlock = 128;
 
 // Two lanes of doubles and of their bits (GCC/Clang vector extensions: an
 // SSE2 register).
@@ -145,24 +147,11 @@ void AddPair(Eigen::Index len, const double* e_a, const double* e_b, const doubl
     }
   };
   constexpr int kGroup = 2;  // vectors of doubles a group
+  constexpr Eigen::Index kGroupLen = kGroup * kLanes;
   constexpr int kIntLanes = sizeof(VecInt) / sizeof(int32_t);
   VecInt decided_p{};  // minus the number of decided entries with p = 1
-  Eigen::Index i = 0;
-  for (int run = 0; i + kGroup * kLanes <= len; i += kGroup * kLanes) {
-    if constexpr (kBanded) {
-      VecInt near{}, upper{};
-      for (int c = 0; c < kGroup * kLanes / kIntLanes; ++c) {
-        const VecInt d =
-            Load<VecInt>(n_a + i + c * kIntLanes) - Load<VecInt>(n_b + i + c * kIntLanes);
-        near |= (d > -kDecided) & (d < kDecided);
-        upper += d < 0;  // A in a higher band
-      }
-      const auto near_bits = (VecBits)near;
-      if ((near_bits[0] | near_bits[1]) == 0) {
-        decided_p += upper;
-        continue;
-      }
-    }
+  int run = 0;         // factors in each product since it was normalised
+  auto score = [&](Eigen::Index i) {
     for (int c = 0; c < kGroup; ++c) {
       const Eigen::Index j = i + c * kLanes;
       Vec t, p, y;
@@ -176,7 +165,40 @@ void AddPair(Eigen::Index len, const double* e_a, const double* e_b, const doubl
       normalise();
       run = 0;
     }
+  };
+  const Eigen::Index groups = len / kGroupLen;
+  if constexpr (kBanded) {
+    // Minus the number of entries with A in a higher band, in `upper`; the
+    // return value tells whether any pair of the group is near.
+    auto compare = [&](Eigen::Index i, VecInt* upper) {
+      VecInt near{};
+      for (int c = 0; c < kGroupLen / kIntLanes; ++c) {
+        const VecInt d =
+            Load<VecInt>(n_a + i + c * kIntLanes) - Load<VecInt>(n_b + i + c * kIntLanes);
+        near |= (d > -kDecided) & (d < kDecided);
+        *upper += d < 0;
+      }
+      const auto near_bits = (VecBits)near;
+      return (near_bits[0] | near_bits[1]) != 0;
+    };
+    // Count every group as decided and list the near ones without branching
+    // (they are few and scattered when rewards spread widely), then score those.
+    Eigen::Index near[kBlock / kGroupLen];
+    Eigen::Index num_near = 0;
+    for (Eigen::Index g = 0; g < groups; ++g) {
+      near[num_near] = g * kGroupLen;
+      num_near += compare(g * kGroupLen, &decided_p);
+    }
+    for (Eigen::Index k = 0; k < num_near; ++k) {
+      VecInt upper{};
+      compare(near[k], &upper);
+      decided_p -= upper;
+      score(near[k]);
+    }
+  } else {
+    for (Eigen::Index g = 0; g < groups; ++g) score(g * kGroupLen);
   }
+  Eigen::Index i = groups * kGroupLen;
   normalise();
   double tail_p = 0.0, tail_y = 0.0, tail_prod = 1.0;  // < kGroup·kLanes factors > 2^−33
   for (; i < len; ++i) {
@@ -271,7 +293,6 @@ Eigen::MatrixXd PairwiseInformationGain(const Eigen::MatrixXd& rewards, double b
     }
     return pairwise;
   }
-  constexpr Eigen::Index kBlock = 128;
   Eigen::MatrixXd sum_p = Eigen::MatrixXd::Zero(m, m);
   Eigen::MatrixXd sum_h = Eigen::MatrixXd::Zero(m, m);  // Σₛ h in nats, upper triangle
   Eigen::ArrayXXd z, e, band;
