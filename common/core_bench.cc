@@ -58,8 +58,8 @@ void BM_PairwiseInformationGain(benchmark::State& state) {
 BENCHMARK(BM_PairwiseInformationGain)->Unit(benchmark::kMicrosecond);
 
 // All 44,850 pairs of 300 trajectories under S = 1000 samples, with rewards
-// spread over a few units (Arg 1: the factorised form) and over thousands
-// (Arg 5000: the banded form); the two should cost about the same.
+// spread over a few units (Arg 1: all in band 0) and over thousands (Arg 5000:
+// many bands, most pairs decided); the two should cost about the same.
 void BM_PairwiseInformationGainSpread(benchmark::State& state) {
   const Eigen::MatrixXd rewards =
       RewardMatrix(RandomMatrix(1000, 5, 0.4, 2), RandomMatrix(300, 5, 1.0, 3)) *
