@@ -54,7 +54,7 @@ constexpr double kBand = 32.0 * kLn2;
 // p is 0 or 1 and h = 0 to within (1 + 66.5)·e^−66.5 < 1e−27.
 constexpr int kDecided = 4;
 // Drops of more than kMaxDrop bands count as kMaxDrop: E > 2^−33·2^−928 stays
-// normal (no slow subnormals), and p ≤ 2^−896 where it is smaller still, so
+// normal (no slow subnormals), and p < 2^−895 where it is smaller still, so
 // neither p nor h moves by more than 1e−260.
 constexpr double kMaxDrop = 29.0;
 // Each t = E_A + E_B lies in (2^−33, 2] (one of the two is in the upper band;
