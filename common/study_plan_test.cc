@@ -99,7 +99,9 @@ TEST(StudyPlanTest, ConditionOrdersAreCounterbalanced) {
       ASSERT_TRUE(IsPermutation(order, 3));
       ++seen[order];
       EXPECT_EQ(order, plan.ConditionOrder(p, task));
-      if (task == 1) EXPECT_NE(order, plan.ConditionOrder(p, 0));
+      if (task == 1) {
+        EXPECT_NE(order, plan.ConditionOrder(p, 0));
+      }
     }
     EXPECT_EQ(seen.size(), 6u);
     for (const auto& [order, count] : seen) EXPECT_TRUE(count == 4 || count == 5) << count;
