@@ -114,6 +114,34 @@ constexpr const char* kStepColumns =
 
 }  // namespace
 
+std::vector<StudyStep> StudyStepsFor(
+    const StudyPlan& plan, int participant,
+    const std::function<std::string(const std::string& task, const std::string& condition)>&
+        session_id) {
+  std::vector<StudyStep> steps;
+  for (const StudyStepPlan& s : plan.Steps(participant)) {
+    StudyStep step;
+    step.step = static_cast<int>(steps.size());
+    step.kind = s.kind;
+    if (s.task >= 0) step.task = plan.tasks[static_cast<size_t>(s.task)].name;
+    if (s.condition >= 0) step.condition = plan.conditions[static_cast<size_t>(s.condition)].name;
+    if (s.kind == StudyStepPlan::Kind::kSession) step.session_id = session_id(step.task, step.condition);
+    steps.push_back(std::move(step));
+  }
+  return steps;
+}
+
+std::vector<std::vector<std::string>> ConditionOrderNames(const StudyPlan& plan, int participant) {
+  std::vector<std::vector<std::string>> orders;
+  for (int t = 0; t < static_cast<int>(plan.tasks.size()); ++t) {
+    orders.emplace_back();
+    for (const int c : plan.ConditionOrder(participant, t)) {
+      orders.back().push_back(plan.conditions[static_cast<size_t>(c)].name);
+    }
+  }
+  return orders;
+}
+
 StudyStore::StudyStore(SessionStore sessions, bool has_tables)
     : sessions_(std::move(sessions)), has_tables_(has_tables) {}
 

@@ -30,6 +30,7 @@
 //                            questionnaire, item))
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -68,6 +69,16 @@ struct QuestionnaireAnswer {
   int value = 0;              // 1..points
   int64_t utime = 0;
 };
+
+// Participant p's steps as EnrollParticipant takes them: StudyPlan::Steps
+// with the task and condition names, each session step's id made by
+// session_id(task, condition).
+std::vector<StudyStep> StudyStepsFor(
+    const StudyPlan& plan, int participant,
+    const std::function<std::string(const std::string& task, const std::string& condition)>&
+        session_id);
+// Participant p's condition names per task, in StudyPlan::ConditionOrder.
+std::vector<std::vector<std::string>> ConditionOrderNames(const StudyPlan& plan, int participant);
 
 class StudyStore {
  public:

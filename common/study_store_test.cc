@@ -19,22 +19,11 @@ void Enroll(StudyStore& store, const StudyPlan& plan, int p, const std::string& 
   participant.beta = 2.5;
   participant.questionnaire_rule = "rule";
   participant.started_utime = 1000;
-  std::vector<std::vector<std::string>> orders;
-  for (int t = 0; t < static_cast<int>(plan.tasks.size()); ++t) {
-    orders.emplace_back();
-    for (const int c : plan.ConditionOrder(p, t)) orders.back().push_back(plan.conditions[c].name);
-  }
-  std::vector<StudyStep> steps;
-  for (const StudyStepPlan& s : plan.Steps(p)) {
-    StudyStep step;
-    step.step = static_cast<int>(steps.size());
-    step.kind = s.kind;
-    if (s.task >= 0) step.task = plan.tasks[s.task].name;
-    if (s.condition >= 0) step.condition = plan.conditions[s.condition].name;
-    if (s.kind == StudyStepPlan::Kind::kSession) step.session_id = label + "-" + step.task + "-" + step.condition;
-    steps.push_back(step);
-  }
-  store.EnrollParticipant("paper", participant, orders, steps);
+  const std::vector<StudyStep> steps =
+      StudyStepsFor(plan, p, [&](const std::string& task, const std::string& condition) {
+        return label + "-" + task + "-" + condition;
+      });
+  store.EnrollParticipant("paper", participant, ConditionOrderNames(plan, p), steps);
 }
 
 TEST(StudyStoreTest, StoresAParticipantsWayAndResumesWhereItStopped) {

@@ -127,33 +127,14 @@ void StudyRunner::Stop(const std::string& why) {
 
 void StudyRunner::Interrupt(const std::string& why) { Stop(why); }
 
-std::vector<StudyStep> StudyRunner::StepsOf(const StudyParticipant& p) const {
-  std::vector<StudyStep> steps;
-  for (const StudyStepPlan& s : plan_.Steps(p.index)) {
-    StudyStep step;
-    step.step = static_cast<int>(steps.size());
-    step.kind = s.kind;
-    if (s.task >= 0) step.task = plan_.tasks[static_cast<size_t>(s.task)].name;
-    if (s.condition >= 0) step.condition = plan_.conditions[static_cast<size_t>(s.condition)].name;
-    if (s.kind == StudyStepPlan::Kind::kSession) {
-      // Readable, unique and stable across restarts; the condition's name is
-      // the plan's (the participant never sees it).
-      step.session_id = options_.study_id + "-" + p.label + "-" + step.task + "-" + step.condition;
-    }
-    steps.push_back(std::move(step));
-  }
-  return steps;
-}
-
 void StudyRunner::Enroll(const StudyParticipant& p) {
-  std::vector<std::vector<std::string>> orders;
-  for (int t = 0; t < static_cast<int>(plan_.tasks.size()); ++t) {
-    orders.emplace_back();
-    for (const int c : plan_.ConditionOrder(p.index, t)) {
-      orders.back().push_back(plan_.conditions[static_cast<size_t>(c)].name);
-    }
-  }
-  store_.EnrollParticipant(options_.study_id, p, orders, StepsOf(p));
+  // Session ids are readable, unique and stable across restarts; the
+  // condition's name is the plan's (the participant never sees it).
+  const std::vector<StudyStep> steps =
+      StudyStepsFor(plan_, p.index, [&](const std::string& task, const std::string& condition) {
+        return options_.study_id + "-" + p.label + "-" + task + "-" + condition;
+      });
+  store_.EnrollParticipant(options_.study_id, p, ConditionOrderNames(plan_, p.index), steps);
 }
 
 std::optional<StudyRunner::Participant> StudyRunner::Simulated(int index) {

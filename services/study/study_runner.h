@@ -125,7 +125,6 @@ class StudyRunner {
   // Shows a step and waits for its answer; nullopt when stopped, or after
   // timeout_ms (which stops the run when the answer is required).
   std::optional<WebStepAnswer> AskStep(WebStep step, int timeout_ms, bool required = true);
-  std::vector<StudyStep> StepsOf(const StudyParticipant& p) const;
   void Enroll(const StudyParticipant& p);
   const Domain& DomainOf(int task);
   void Say(const std::string& line) const;
