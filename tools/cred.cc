@@ -160,8 +160,15 @@ int Run(const RunFlags& flags, TerminationWatch* termination_watch) {
                    "--resume: cannot read the session database " << flags.resume);
     const SessionStore store = SessionStore::Open(flags.resume);
     resumed = SessionToResume(store, flags.resume_session);
-    CRED_CHECK_ARG(resumed->status != SessionStatus::kCompleted,
-                   "--resume: session '" << resumed->id << "' is already completed");
+    if (resumed->status == SessionStatus::kCompleted) {
+      // Nothing is left to do, e.g. a designer killed after the recorder had
+      // acknowledged the end and restarted by deploy/launch.sh: not an error.
+      std::printf("Session %s is already completed in %s (%lld of %d rounds stored); nothing "
+                  "to resume\n",
+                  resumed->id.c_str(), flags.resume.c_str(),
+                  static_cast<long long>(store.CountRounds(resumed->id)), resumed->num_rounds);
+      return 0;
+    }
     resumed_rounds = Designer::ReportsFromStore(store.LoadRounds(resumed->id));
     for (size_t i = 0; i < resumed_rounds.size(); ++i) {
       CRED_CHECK_ARG(resumed_rounds[i].round == static_cast<int>(i) + 1,
@@ -590,7 +597,8 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--resume", run.resume,
                       "Continue an interrupted or aborted session from this session database at "
                       "its next round, with its own settings (session and domain flags are not "
-                      "used); in one process the session goes on being written to it")
+                      "used); in one process the session goes on being written to it. A "
+                      "completed session is left as it is (exit status 0)")
       ->check(CLI::ExistingFile);
   run_cmd->add_option("--session", run.resume_session,
                       "With --resume: the session to continue (default: the newest unfinished)");
