@@ -325,4 +325,10 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
   return query;
 }
 
+int BoBatchForWorkers(int workers, const QueryGenerator::Options& options) {
+  const int m = std::max(1, options.num_diverse_weights);
+  return std::clamp((std::max(1, workers) + m - 1) / m, 1,
+                    std::max(1, options.environment_evaluations));
+}
+
 }  // namespace cred

@@ -116,4 +116,9 @@ class QueryGenerator {
   std::optional<std::vector<Trajectory>> rr_pool_;
 };
 
+// The batch size that keeps `workers` planner workers busy: as many
+// environments per BO step as they absorb at M plans each (at least 1, at
+// most the environments evaluated). cred run's and cred study's default.
+int BoBatchForWorkers(int workers, const QueryGenerator::Options& options);
+
 }  // namespace cred

@@ -191,11 +191,8 @@ int Run(const RunFlags& flags, TerminationWatch* termination_watch) {
                           ? flags.workers
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   if (!resumed && flags.session.bo_batch == 0) {
-    // As many environments per BO step as the workers absorb, M plans each;
-    // stored in the config, so the session replays and re-runs with it.
-    const int m = config.generator.num_diverse_weights;
-    config.generator.bo_batch =
-        std::clamp((workers + m - 1) / m, 1, config.generator.environment_evaluations);
+    // Stored in the config, so the session replays and re-runs with it.
+    config.generator.bo_batch = BoBatchForWorkers(workers, config.generator);
   }
   const std::string fingerprint = DomainFingerprint(*domain);
   const int deadline_ms = static_cast<int>(flags.deadline_s * 1000);

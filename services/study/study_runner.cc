@@ -137,7 +137,7 @@ void StudyRunner::Enroll(const StudyParticipant& p) {
   store_.EnrollParticipant(options_.study_id, p, ConditionOrderNames(plan_, p.index), steps);
 }
 
-std::optional<StudyRunner::Participant> StudyRunner::Simulated(int index) {
+StudyRunner::Participant StudyRunner::Simulated(int index) {
   const std::vector<StudyParticipant> stored = store_.ListParticipants(options_.study_id);
   Participant p;
   p.record.index = index;
@@ -352,9 +352,7 @@ bool StudyRunner::RunSession(const Participant& p, const StudyStep& step, int ta
   const int workers = options_.workers > 0
                           ? options_.workers
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int m = config.generator.num_diverse_weights;
-  config.generator.bo_batch =
-      std::clamp((workers + m - 1) / m, 1, config.generator.environment_evaluations);
+  config.generator.bo_batch = BoBatchForWorkers(workers, config.generator);
   config.Validate();
 
   // A session cut short by an earlier run goes on from its stored rounds.
@@ -445,13 +443,13 @@ StudyRunner::Summary StudyRunner::Run() {
   };
   if (options_.simulated > 0) {
     for (int i = 0; i < options_.simulated && !stopping(); ++i) {
-      const auto p = Simulated(i);
-      if (p->record.completed) continue;
-      Say("Participant " + p->record.label + " (simulated, β = " +
-          std::to_string(*p->record.beta) + ")" + (p->resumed ? ": resuming" : ""));
-      if (!RunParticipant(*p, &summary)) break;
+      const Participant p = Simulated(i);
+      if (p.record.completed) continue;
+      Say("Participant " + p.record.label + " (simulated, β = " +
+          std::to_string(*p.record.beta) + ")" + (p.resumed ? ": resuming" : ""));
+      if (!RunParticipant(p, &summary)) break;
       ++summary.participants_completed;
-      if (p->resumed) ++summary.participants_resumed;
+      if (p.resumed) ++summary.participants_resumed;
     }
   } else {
     for (;;) {

@@ -117,7 +117,8 @@ class StudyRunner {
   };
   // Web mode: waits for the next participant at the consent page.
   std::optional<Participant> Arrive();
-  std::optional<Participant> Simulated(int index);
+  // Simulated participant `index`, enrolled (or found enrolled).
+  Participant Simulated(int index);
   // Takes a participant through its steps not done; false when stopped.
   bool RunParticipant(const Participant& p, Summary* summary);
   bool RunSession(const Participant& p, const StudyStep& step, int task, int condition,
