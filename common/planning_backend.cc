@@ -8,24 +8,63 @@
 
 namespace cred {
 
+namespace {
+int JobSize(const PlanJob& job) {
+  return job.kind == PlanJob::Kind::kRandomRollouts ? job.count
+                                                    : static_cast<int>(job.weights.rows());
+}
+}  // namespace
+
+PlanJob SlicePlanJob(const PlanJob& job, int begin, int size) {
+  CRED_CHECK_ARG(begin >= 0 && size >= 0 && begin + size <= JobSize(job),
+                 "slice [" << begin << ", " << begin + size << ") of a job of " << JobSize(job));
+  PlanJob part = job;
+  if (job.kind == PlanJob::Kind::kRandomRollouts) {
+    part.count = size;
+  } else {
+    part.weights = job.weights.middleRows(begin, size);
+  }
+  part.seed = job.seed + kRolloutSeedStride * static_cast<uint64_t>(begin);
+  return part;
+}
+
 std::vector<PlanJob> SplitPlanJob(const PlanJob& job, int parts) {
   CRED_CHECK_ARG(parts >= 1, "parts must be >= 1, got " << parts);
-  const bool by_count = job.kind == PlanJob::Kind::kRandomRollouts;
-  const int total = by_count ? job.count : static_cast<int>(job.weights.rows());
+  const int total = JobSize(job);
   parts = std::max(1, std::min(parts, total));
   std::vector<PlanJob> out;
   int begin = 0;
   for (int p = 0; p < parts; ++p) {
     const int size = total / parts + (p < total % parts ? 1 : 0);
-    PlanJob part = job;
-    if (by_count) {
-      part.count = size;
-    } else {
-      part.weights = job.weights.middleRows(begin, size);
-    }
-    part.seed = job.seed + kRolloutSeedStride * static_cast<uint64_t>(begin);
-    out.push_back(std::move(part));
+    out.push_back(SlicePlanJob(job, begin, size));
     begin += size;
+  }
+  return out;
+}
+
+std::vector<PlanSlice> SplitPlanJobsEvenly(const std::vector<PlanJob>& jobs, int slots) {
+  CRED_CHECK_ARG(slots >= 1, "slots must be >= 1, got " << slots);
+  long total = 0;
+  for (const PlanJob& job : jobs) total += JobSize(job);
+  std::vector<PlanSlice> out;
+  int slot = 0;
+  long quota = total / slots + (0 < total % slots ? 1 : 0);  // of the current slot
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    const int size = JobSize(jobs[j]);
+    if (size == 0) {  // nothing to plan, but the job still needs its (empty) answer
+      out.push_back({j, jobs[j], slot});
+      continue;
+    }
+    for (int begin = 0; begin < size;) {
+      const int take = static_cast<int>(std::min<long>(size - begin, quota));
+      out.push_back({j, SlicePlanJob(jobs[j], begin, take), slot});
+      begin += take;
+      quota -= take;
+      if (quota == 0 && slot + 1 < slots) {
+        ++slot;
+        quota = total / slots + (slot < total % slots ? 1 : 0);
+      }
+    }
   }
   return out;
 }

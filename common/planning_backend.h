@@ -31,6 +31,25 @@ class PlanningBackend {
 // job's: rollout i keeps its seed, so results do not depend on the split.
 std::vector<PlanJob> SplitPlanJob(const PlanJob& job, int parts);
 
+// Rows [begin, begin + size) of a job's weights (or that many of its
+// rollouts, from rollout `begin`), seeded so that its trajectories equal
+// those of the whole job at the same indices.
+PlanJob SlicePlanJob(const PlanJob& job, int begin, int size);
+
+// One piece of a batch split over `slots` planners: a slice of jobs[job].
+struct PlanSlice {
+  size_t job = 0;
+  PlanJob piece;
+  int slot = 0;
+};
+
+// Splits the trajectories of all jobs into `slots` shares whose sizes differ
+// by at most one, so that the batch takes as long as ceil(total / slots)
+// plans rather than whatever whole jobs add up to at the busiest planner.
+// Shares are filled in job order; a job that straddles two shares is sliced,
+// so slices come out in job order and, within a job, in row order.
+std::vector<PlanSlice> SplitPlanJobsEvenly(const std::vector<PlanJob>& jobs, int slots);
+
 // Runs jobs on a fixed pool of threads in this process.
 class LocalPlanningBackend : public PlanningBackend {
  public:

@@ -327,8 +327,15 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
 
 int BoBatchForWorkers(int workers, const QueryGenerator::Options& options) {
   const int m = std::max(1, options.num_diverse_weights);
-  return std::clamp((std::max(1, workers) + m - 1) / m, 1,
-                    std::max(1, options.environment_evaluations));
+  const int w = std::max(1, workers);
+  const int q_max = std::max(1, std::min(kMaxDefaultBoBatch, options.environment_evaluations));
+  // A step of q environments takes ceil(q·M / W) plan times (the plans are
+  // shared evenly, SplitPlanJobsEvenly), with no worker idle when W divides
+  // q·M; fewer, larger steps also mean fewer message round trips.
+  for (int q = std::max(1, (w + m - 1) / m); q <= q_max; ++q) {
+    if (q * m % w == 0) return q;
+  }
+  return q_max;
 }
 
 }  // namespace cred

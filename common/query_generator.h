@@ -116,9 +116,13 @@ class QueryGenerator {
   std::optional<std::vector<Trajectory>> rr_pool_;
 };
 
-// The batch size that keeps `workers` planner workers busy: as many
-// environments per BO step as they absorb at M plans each (at least 1, at
-// most the environments evaluated). cred run's and cred study's default.
+// The default batch size for `workers` planner workers: the smallest q of
+// at least ceil(W / M) whose q × M plans share evenly among the W workers
+// (W divides q × M), or kMaxDefaultBoBatch when no q up to it does; never
+// more than the environments evaluated. With M = 10: 1 for 1, 2, 5 or 10
+// workers, 2 for 4, 3 for 3 or 6, 4 for 8, 8 for 16 or 32. cred run's and
+// cred study's default.
+constexpr int kMaxDefaultBoBatch = 8;
 int BoBatchForWorkers(int workers, const QueryGenerator::Options& options);
 
 }  // namespace cred

@@ -243,5 +243,21 @@ TEST(QueryGeneratorOptionsTest, RejectsBadOptions) {
   EXPECT_THROW(QueryGenerator(*domain, backend, o), InvalidArgument);
 }
 
+TEST(BoBatchForWorkersTest, FillsTheWorkersWithEvenShares) {
+  QueryGenerator::Options o;  // M = 10, 30 environments
+  // q × M plans must share evenly: q = 8 at W = 16 gives every worker 5.
+  const std::vector<std::pair<int, int>> expected = {
+      {1, 1}, {2, 1}, {3, 3}, {4, 2}, {5, 1}, {8, 4}, {10, 1}, {16, 8}, {32, 8}, {0, 1}};
+  for (const auto& [workers, q] : expected) {
+    EXPECT_EQ(BoBatchForWorkers(workers, o), q) << workers << " workers";
+  }
+  o.environment_evaluations = 3;  // never more than a round evaluates
+  EXPECT_EQ(BoBatchForWorkers(16, o), 3);
+  o.environment_evaluations = 30;
+  o.num_diverse_weights = 16;
+  EXPECT_EQ(BoBatchForWorkers(16, o), 1);
+  EXPECT_EQ(BoBatchForWorkers(32, o), 2);
+}
+
 }  // namespace
 }  // namespace cred

@@ -14,7 +14,7 @@
 #                          [--bo-batch Q] [--no-domains] [--out PREFIX]
 #
 # --bo-batch Q runs every session with BO batches of Q environments; without
-# it cred run takes its default, ceil(W / M) (docs/scaling.md).
+# it cred run takes its default for W workers (BoBatchForWorkers, docs/scaling.md).
 #
 # Writes PREFIX.dat (default docs/scaling.dat; one gnuplot block per X, then
 # one per domain) and, when PREFIX.gp exists, draws PREFIX.png and PREFIX.svg

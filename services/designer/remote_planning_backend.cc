@@ -210,40 +210,42 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vecto
       spdlog::warn("designer: round {}: {}; still waiting", round_, NoWorkerReasonLocked(waited));
     }
   }
-  // Every live worker gets a share; parts are assigned round-robin.
+  // The batch's trajectories are shared as evenly as they go among the live
+  // workers (whole jobs would leave some workers planning twice as long as
+  // others), but work smaller than min_part_ms a share is not fanned out.
   std::vector<std::string> workers = LiveWorkersLocked();
-  const int parts_per_job =
-      std::max<int>(1, (workers.size() + jobs.size() - 1) / std::max<size_t>(1, jobs.size()));
+  int shares = static_cast<int>(workers.size());
+  if (options_.min_part_ms > 0 && ms_per_trajectory_ >= 0) {
+    double expected_ms = 0.0;
+    for (const PlanJob& job : jobs) {
+      expected_ms += ms_per_trajectory_ * (job.kind == PlanJob::Kind::kRandomRollouts
+                                               ? job.count
+                                               : static_cast<double>(job.weights.rows()));
+    }
+    const int floor = std::min<int>(static_cast<int>(jobs.size()), shares);
+    shares = std::clamp(static_cast<int>(expected_ms / options_.min_part_ms), std::max(1, floor),
+                        shares);
+  }
   struct Part {
     size_t job;
     int64_t request_id;
   };
   std::vector<Part> parts;
-  size_t next_worker = 0;
+  size_t next_worker = 0;  // re-assignments go round the live workers
   pending_.clear();  // late results of an earlier Run() count as duplicates
-  for (size_t j = 0; j < jobs.size(); ++j) {
-    int pieces = parts_per_job;
-    if (options_.min_part_ms > 0 && ms_per_trajectory_ >= 0) {
-      const double size = jobs[j].kind == PlanJob::Kind::kRandomRollouts
-                              ? jobs[j].count
-                              : static_cast<double>(jobs[j].weights.rows());
-      const double expected_ms = size * ms_per_trajectory_;
-      pieces = std::clamp(static_cast<int>(expected_ms / options_.min_part_ms), 1, parts_per_job);
+  for (PlanSlice& slice : SplitPlanJobsEvenly(jobs, std::max(1, shares))) {
+    const int64_t id = next_request_id_++;
+    Pending& p = pending_[id];
+    p.job = std::move(slice.piece);
+    if (ms_per_trajectory_ >= 0) {
+      p.expected_ms = ms_per_trajectory_ * (p.job.kind == PlanJob::Kind::kRandomRollouts
+                                                ? p.job.count
+                                                : static_cast<double>(p.job.weights.rows()));
     }
-    for (PlanJob& piece : SplitPlanJob(jobs[j], pieces)) {
-      const int64_t id = next_request_id_++;
-      Pending& p = pending_[id];
-      p.job = std::move(piece);
-      if (ms_per_trajectory_ >= 0) {
-        p.expected_ms = ms_per_trajectory_ * (p.job.kind == PlanJob::Kind::kRandomRollouts
-                                                  ? p.job.count
-                                                  : static_cast<double>(p.job.weights.rows()));
-      }
-      p.worker_id = workers[next_worker++ % workers.size()];
-      parts.push_back({j, id});
-      Send(id, p);
-      ++stats_.requests_sent;
-    }
+    p.worker_id = workers[static_cast<size_t>(slice.slot) % workers.size()];
+    parts.push_back({slice.job, id});
+    Send(id, p);
+    ++stats_.requests_sent;
   }
   // Wait for every part; re-assign parts whose worker has gone silent.
   auto no_worker_since = std::chrono::steady_clock::now();

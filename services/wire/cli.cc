@@ -151,8 +151,9 @@ void AddSessionFlags(CLI::App& app, SessionFlags* f) {
   app.add_option("--bo-batch", f->bo_batch,
                  "Environments Bayesian optimisation proposes and plans together per step after "
                  "its 5 random ones (kriging believer); 1 is the paper's sequential BO. "
-                 "0 (default): cred run takes what its planner workers absorb, ceil(workers / "
-                 "M); cred-experiment takes 1. The session config stores the q used")
+                 "0 (default): cred run takes the smallest q >= workers / M whose q x M plans "
+                 "share evenly among its workers, at most 8 (8 for 16 workers, 1 for 2); "
+                 "cred-experiment takes 1. The session config stores the q used")
       ->check(CLI::Range(0, 1000));
 }
 

@@ -50,7 +50,7 @@ struct SessionFlags {
   int samples = 0;                  // belief samples S; 0: default
   int diverse = 0;                  // M; 0: default
   int evaluations = 0;              // environments per round; 0: default
-  int bo_batch = 0;                 // BO's q; 0: the tool decides (cred run: ceil(workers / M))
+  int bo_batch = 0;                 // BO's q; 0: the tool decides (cred run: BoBatchForWorkers)
   double beta = 0.0;                // the belief's likelihood β; 0: default
 };
 void AddSessionFlags(CLI::App& app, SessionFlags* flags);
