@@ -7,8 +7,10 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <vector>
 
 #include "common/check.h"
+#include "common/parallel_for.h"
 
 namespace cred {
 namespace {
@@ -160,6 +162,7 @@ Eigen::VectorXd BayesianOptimizer::GuidedSuggest(double* believed) {
   }
   GaussianProcess::Options gp_options = options_.gp;
   gp_options.seed = rng_();
+  gp_options.num_threads = options_.num_threads;
   GaussianProcess gp(gp_options);
   try {
     summary_.last_fit = gp.Fit(X_unit, y);
@@ -198,8 +201,6 @@ Eigen::VectorXd BayesianOptimizer::MaximizeAcquisition(
   Eigen::VectorXd best_x = candidates.row(order[0]).transpose();
   double best_value = ucb[order[0]];
 
-  const ceres::GradientProblem problem(
-      new NegativeUpperConfidenceBound(&gp, options_.kappa));
   ceres::GradientProblemSolver::Options solver_options;
   solver_options.line_search_direction_type = ceres::LBFGS;
   // Flat stretches of the acquisition degenerate the cubic step interpolation
@@ -207,16 +208,23 @@ Eigen::VectorXd BayesianOptimizer::MaximizeAcquisition(
   solver_options.line_search_interpolation_type = ceres::BISECTION;
   solver_options.logging_type = ceres::SILENT;
   solver_options.max_num_iterations = options_.max_lbfgs_iterations;
-  for (int s = 0; s < starts; ++s) {
+  // The refinements are independent: run on threads, then taken in order of
+  // their start, as one thread would.
+  std::vector<Eigen::VectorXd> refined(std::max(starts, 0));
+  std::vector<double> refined_value(refined.size());
+  ParallelFor(starts, ResolveThreads(options_.num_threads), [&](int s) {
+    const ceres::GradientProblem problem(new NegativeUpperConfidenceBound(&gp, options_.kappa));
     Eigen::VectorXd u = Logit(candidates.row(order[s]).transpose());
     ceres::GradientProblemSolver::Summary solver_summary;
     ceres::Solve(solver_options, problem, u.data(), &solver_summary);
-    const Eigen::VectorXd x = u.unaryExpr(&Sigmoid);
-    const GaussianProcess::Prediction at_x = gp.Predict(x.transpose());
-    const double value = at_x.mean[0] + options_.kappa * at_x.std[0];
-    if (std::isfinite(value) && value > best_value) {
-      best_value = value;
-      best_x = x;
+    refined[s] = u.unaryExpr(&Sigmoid);
+    const GaussianProcess::Prediction at_x = gp.Predict(refined[s].transpose());
+    refined_value[s] = at_x.mean[0] + options_.kappa * at_x.std[0];
+  });
+  for (int s = 0; s < starts; ++s) {
+    if (std::isfinite(refined_value[s]) && refined_value[s] > best_value) {
+      best_value = refined_value[s];
+      best_x = refined[s];
     }
   }
   summary_.last_acquisition = best_value;

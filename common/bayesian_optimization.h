@@ -47,6 +47,10 @@ class BayesianOptimizer {
     // Seeds the random points, candidates and GP restarts: a run is
     // deterministic given the seed and the registered values.
     std::uint64_t seed = 0;
+    // Threads for the acquisition's candidates and L-BFGS refinements, and
+    // the GP's predictions (0: one per core; overrides gp.num_threads).
+    // Suggestions do not depend on it.
+    int num_threads = 0;
     // The surrogate; its seed is ignored (each fit draws one from `seed`).
     GaussianProcess::Options gp;
   };

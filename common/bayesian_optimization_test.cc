@@ -153,6 +153,32 @@ TEST(BayesianOptimizerTest, IsDeterministicForASeed) {
   EXPECT_NE(c.Suggest(), BayesianOptimizer(kBraninLower, kBraninUpper).Suggest());
 }
 
+TEST(BayesianOptimizerTest, SuggestionsDoNotDependOnTheThreadCount) {
+  // Sessions must replay from their seed on any machine: 1, 2 or 3 threads
+  // give the same θ to the last bit, single suggestions and batches alike.
+  std::vector<std::vector<Eigen::VectorXd>> runs;
+  for (int threads : {1, 2, 3}) {
+    BayesianOptimizer::Options options;
+    options.seed = 11;
+    options.num_threads = threads;
+    BayesianOptimizer bo(kBraninLower, kBraninUpper, options);
+    std::vector<Eigen::VectorXd> suggested;
+    for (int i = 0; i < 9; ++i) {
+      const Eigen::VectorXd theta = bo.Suggest();
+      suggested.push_back(theta);
+      bo.Register(theta, -Branin(theta));
+    }
+    for (const Eigen::VectorXd& theta : bo.SuggestBatch(3)) suggested.push_back(theta);
+    EXPECT_EQ(bo.summary().fallback_suggestions, 0);
+    runs.push_back(suggested);
+  }
+  for (size_t r = 1; r < runs.size(); ++r) {
+    for (size_t i = 0; i < runs[0].size(); ++i) {
+      ASSERT_EQ(runs[r][i], runs[0][i]) << "suggestion " << i << " with " << r + 1 << " threads";
+    }
+  }
+}
+
 TEST(BayesianOptimizerTest, BestIsTheHighestRegisteredValue) {
   BayesianOptimizer bo(Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 1));
   bo.Register(Eigen::Vector2d(0.1, 0.2), 1.0);

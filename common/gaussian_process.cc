@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/check.h"
+#include "common/parallel_for.h"
 
 namespace cred {
 namespace {
@@ -325,6 +326,30 @@ GaussianProcess::Summary GaussianProcess::Fit(const Eigen::MatrixXd& X,
   return summary;
 }
 
+void GaussianProcess::PredictBlock(const Eigen::MatrixXd& Xq, Eigen::Index start,
+                                   Eigen::Index rows, Eigen::ArrayXXd* r_buffer,
+                                   Eigen::MatrixXd* kq_buffer, Prediction* prediction) const {
+  const Eigen::Index n = X_.rows();
+  Eigen::ArrayXXd& r = *r_buffer;
+  Eigen::MatrixXd& Kq = *kq_buffer;
+  const Eigen::MatrixXd Q = ScaleInputs(Xq.middleRows(start, rows), length_scales_);
+  // Differences rather than |a|² + |b|² − 2a·b: exact near the data.
+  r.setZero(rows, n);
+  for (Eigen::Index j = 0; j < Q.cols(); ++j) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      r.col(i) += (Q.col(j).array() - X_scaled_(i, j)).square();
+    }
+  }
+  r = r.sqrt();
+  Kq = ((1.0 + kSqrt5 * r + (5.0 / 3.0) * r.square()) * (-kSqrt5 * r).exp()).matrix();
+  prediction->mean.segment(start, rows) =
+      ((Kq * weights_).array() * y_scale_ + y_mean_).matrix();
+  // Row i of Kq·L⁻ᵀ is (L⁻¹ k_i)ᵀ, so var_i = 1 − its squared norm.
+  cholesky_.matrixU().solveInPlace<Eigen::OnTheRight>(Kq);
+  prediction->std.segment(start, rows) =
+      ((1.0 - Kq.rowwise().squaredNorm().array()).max(0.0).sqrt() * y_scale_).matrix();
+}
+
 GaussianProcess::Prediction GaussianProcess::Predict(
     const Eigen::MatrixXd& Xq) const {
   CheckConditioned();
@@ -340,31 +365,20 @@ GaussianProcess::Prediction GaussianProcess::Predict(
   prediction.std.resize(m);
   // Blocks of queries keep the m×n temporaries small enough to be reused from
   // the heap and stay in cache; fresh multi-megabyte buffers cost more in page
-  // faults than the arithmetic.
+  // faults than the arithmetic. Blocks are split among threads whole, so each
+  // is computed exactly as by one thread.
   const Eigen::Index block = std::max<Eigen::Index>(16, 4096 / n);
-  Eigen::ArrayXXd r(block, n);
-  Eigen::MatrixXd Kq(block, n);
-  for (Eigen::Index start = 0; start < m; start += block) {
-    const Eigen::Index rows = std::min(block, m - start);
-    const Eigen::MatrixXd Q = ScaleInputs(Xq.middleRows(start, rows), length_scales_);
-    // Differences rather than |a|² + |b|² − 2a·b: exact near the data.
-    r.setZero(rows, n);
-    for (Eigen::Index j = 0; j < Q.cols(); ++j) {
-      for (Eigen::Index i = 0; i < n; ++i) {
-        r.col(i) += (Q.col(j).array() - X_scaled_(i, j)).square();
-      }
+  const int num_blocks = static_cast<int>((m + block - 1) / block);
+  // Below 8 blocks (~1,000 points at n = 30) a thread costs more than it saves.
+  const int threads = num_blocks >= 8 ? ResolveThreads(options_.num_threads) : 1;
+  std::vector<Eigen::ArrayXXd> r(threads, Eigen::ArrayXXd(block, n));
+  std::vector<Eigen::MatrixXd> Kq(threads, Eigen::MatrixXd(block, n));
+  ParallelFor(threads, threads, [&](int t) {
+    for (int b = t; b < num_blocks; b += threads) {
+      const Eigen::Index start = static_cast<Eigen::Index>(b) * block;
+      PredictBlock(Xq, start, std::min(block, m - start), &r[t], &Kq[t], &prediction);
     }
-    r = r.sqrt();
-    Kq = ((1.0 + kSqrt5 * r + (5.0 / 3.0) * r.square()) * (-kSqrt5 * r).exp())
-             .matrix();
-    prediction.mean.segment(start, rows) =
-        ((Kq * weights_).array() * y_scale_ + y_mean_).matrix();
-    // Row i of Kq·L⁻ᵀ is (L⁻¹ k_i)ᵀ, so var_i = 1 − its squared norm.
-    cholesky_.matrixU().solveInPlace<Eigen::OnTheRight>(Kq);
-    prediction.std.segment(start, rows) =
-        ((1.0 - Kq.rowwise().squaredNorm().array()).max(0.0).sqrt() * y_scale_)
-            .matrix();
-  }
+  });
   return prediction;
 }
 

@@ -48,6 +48,9 @@ class GaussianProcess {
     int max_iterations = 200;
     // Seeds the restart draws; Fit is deterministic for a given seed.
     std::uint64_t seed = 0;
+    // Threads for Predict on many points (0: one per core). The answer does
+    // not depend on it: every point is computed as with one thread.
+    int num_threads = 0;
   };
 
   struct Summary {
@@ -123,6 +126,11 @@ class GaussianProcess {
   void Factorize(const Eigen::VectorXd& length_scales);
   void CheckLengthScaleCount(Eigen::Index count) const;
   void CheckConditioned() const;
+  // Predict's work for query rows [start, start + rows), with buffers of the
+  // calling thread.
+  void PredictBlock(const Eigen::MatrixXd& Xq, Eigen::Index start, Eigen::Index rows,
+                    Eigen::ArrayXXd* r_buffer, Eigen::MatrixXd* kq_buffer,
+                    Prediction* prediction) const;
   // Non-throwing core of LogMarginalLikelihood: false where the kernel matrix
   // is not positive definite.
   bool TryLogMarginalLikelihood(const Eigen::VectorXd& log_length_scales,

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "common/check.h"
 
@@ -48,6 +49,25 @@ void ExpectGradientMatchesFiniteDifferences(const GaussianProcess& gp,
     EXPECT_NEAR(gradient[j], fd, 1e-5 * std::max(1.0, std::abs(fd)))
         << "component " << j << " at log scales " << log_scales.transpose();
   }
+}
+
+TEST(GaussianProcessTest, PredictionsOnThreadsEqualOneThreadsToTheLastBit) {
+  const Eigen::MatrixXd X = RandomMatrix(30, 4, 1);
+  const Eigen::MatrixXd Xq = RandomMatrix(5003, 4, 2);  // a short last block
+  std::vector<GaussianProcess::Prediction> out;
+  for (int threads : {1, 2, 5}) {
+    GaussianProcess::Options options;
+    options.seed = 3;
+    options.num_threads = threads;
+    GaussianProcess gp(options);
+    gp.Fit(X, SmoothFunction(X));
+    out.push_back(gp.Predict(Xq));
+  }
+  for (size_t t = 1; t < out.size(); ++t) {
+    EXPECT_EQ(out[t].mean, out[0].mean) << "run " << t;
+    EXPECT_EQ(out[t].std, out[0].std) << "run " << t;
+  }
+  EXPECT_GT(out[0].std.minCoeff(), 0.0);
 }
 
 TEST(GaussianProcessTest, IsotropicLmlGradientMatchesFiniteDifferences) {
