@@ -120,9 +120,9 @@ class QueryGenerator {
 // at least ceil(W / M) whose q × M plans share evenly among the W workers
 // (W divides q × M), or kMaxDefaultBoBatch when no q up to it does; never
 // more than the environments evaluated. With M = 10: 1 for 1, 2, 5 or 10
-// workers, 2 for 4, 3 for 3 or 6, 4 for 8, 8 for 16 or 32. cred run's and
+// workers, 2 for 4, 3 for 3 or 6, 4 for 8, 8 for 16, 16 for 32. cred run's and
 // cred study's default.
-constexpr int kMaxDefaultBoBatch = 8;
+constexpr int kMaxDefaultBoBatch = 16;
 int BoBatchForWorkers(int workers, const QueryGenerator::Options& options);
 
 }  // namespace cred

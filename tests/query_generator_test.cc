@@ -247,7 +247,7 @@ TEST(BoBatchForWorkersTest, FillsTheWorkersWithEvenShares) {
   QueryGenerator::Options o;  // M = 10, 30 environments
   // q × M plans must share evenly: q = 8 at W = 16 gives every worker 5.
   const std::vector<std::pair<int, int>> expected = {
-      {1, 1}, {2, 1}, {3, 3}, {4, 2}, {5, 1}, {8, 4}, {10, 1}, {16, 8}, {32, 8}, {0, 1}};
+      {1, 1}, {2, 1}, {3, 3}, {4, 2}, {5, 1}, {8, 4}, {10, 1}, {16, 8}, {32, 16}, {64, 16}, {0, 1}};
   for (const auto& [workers, q] : expected) {
     EXPECT_EQ(BoBatchForWorkers(workers, o), q) << workers << " workers";
   }

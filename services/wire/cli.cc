@@ -152,7 +152,7 @@ void AddSessionFlags(CLI::App& app, SessionFlags* f) {
                  "Environments Bayesian optimisation proposes and plans together per step after "
                  "its 5 random ones (kriging believer); 1 is the paper's sequential BO. "
                  "0 (default): cred run takes the smallest q >= workers / M whose q x M plans "
-                 "share evenly among its workers, at most 8 (8 for 16 workers, 1 for 2); "
+                 "share evenly among its workers, at most 16 (1 for 2 workers, 8 for 16, 16 for 32); "
                  "cred-experiment takes 1. The session config stores the q used")
       ->check(CLI::Range(0, 1000));
 }
