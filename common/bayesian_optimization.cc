@@ -124,26 +124,38 @@ Eigen::VectorXd BayesianOptimizer::Suggest() {
 }
 
 std::vector<Eigen::VectorXd> BayesianOptimizer::SuggestBatch(int q) {
+  return SuggestBatch(q, [](const Eigen::VectorXd&) {});
+}
+
+std::vector<Eigen::VectorXd> BayesianOptimizer::SuggestBatch(
+    int q, const std::function<void(const Eigen::VectorXd&)>& on_each) {
   CRED_CHECK_ARG(q >= 1, "batch size q = " << q << " must be >= 1");
   std::vector<Eigen::VectorXd> batch;
   const size_t registered = observations_.size();
-  for (int j = 0; j < q; ++j) {
-    if (num_observations() < options_.init_points || num_observations() == 0) {
-      batch.push_back(Suggest());  // random: needs no belief
-      continue;
-    }
-    double believed = 0.0;
-    batch.push_back(GuidedSuggest(j + 1 < q ? &believed : nullptr));
-    if (j + 1 < q) {
-      // A fallback's random point has no fitted mean: believe the mean of
-      // what is registered.
-      if (!std::isfinite(believed)) {
-        believed = 0.0;
-        for (const Observation& o : observations_) believed += o.value;
-        believed /= static_cast<double>(observations_.size());
+  try {
+    for (int j = 0; j < q; ++j) {
+      if (num_observations() < options_.init_points || num_observations() == 0) {
+        batch.push_back(Suggest());  // random: needs no belief
+        on_each(batch.back());
+        continue;
       }
-      if (!IsRegistered(batch.back())) observations_.push_back({batch.back(), believed});
+      double believed = 0.0;
+      batch.push_back(GuidedSuggest(j + 1 < q ? &believed : nullptr));
+      on_each(batch.back());
+      if (j + 1 < q) {
+        // A fallback's random point has no fitted mean: believe the mean of
+        // what is registered.
+        if (!std::isfinite(believed)) {
+          believed = 0.0;
+          for (const Observation& o : observations_) believed += o.value;
+          believed /= static_cast<double>(observations_.size());
+        }
+        if (!IsRegistered(batch.back())) observations_.push_back({batch.back(), believed});
+      }
     }
+  } catch (...) {
+    observations_.resize(registered);  // an evaluation that failed leaves no belief behind
+    throw;
   }
   observations_.resize(registered);  // the beliefs go; the real values come
   return batch;

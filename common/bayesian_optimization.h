@@ -23,6 +23,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <random>
 #include <string>
 #include <vector>
@@ -93,6 +94,10 @@ class BayesianOptimizer {
   // would have suggested the same point q times. The beliefs are dropped
   // before it returns; register the real values. SuggestBatch(1) is Suggest().
   std::vector<Eigen::VectorXd> SuggestBatch(int q);
+  // The same, calling on_each with each point as soon as it is chosen (before
+  // the next is computed), so its evaluation can start meanwhile.
+  std::vector<Eigen::VectorXd> SuggestBatch(
+      int q, const std::function<void(const Eigen::VectorXd&)>& on_each);
 
   // Records f(θ) = value. Throws InvalidArgument if θ has the wrong size, is
   // outside the bounds or not finite, if value is not finite, or if θ was

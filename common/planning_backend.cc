@@ -69,6 +69,23 @@ std::vector<PlanSlice> SplitPlanJobsEvenly(const std::vector<PlanJob>& jobs, int
   return out;
 }
 
+namespace {
+class CollectingStream : public PlanStream {
+ public:
+  explicit CollectingStream(PlanningBackend& backend) : backend_(backend) {}
+  void Add(PlanJob job) override { jobs_.push_back(std::move(job)); }
+  std::vector<std::vector<Trajectory>> Finish() override { return backend_.Run(jobs_); }
+
+ private:
+  PlanningBackend& backend_;
+  std::vector<PlanJob> jobs_;
+};
+}  // namespace
+
+std::unique_ptr<PlanStream> PlanningBackend::Stream(int /*expected_jobs*/) {
+  return std::make_unique<CollectingStream>(*this);
+}
+
 LocalPlanningBackend::LocalPlanningBackend(const Domain& domain, Options options)
     : domain_(domain) {
   int n = options.num_threads;

@@ -5,6 +5,7 @@
 
 #include <condition_variable>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <queue>
 #include <string>
@@ -15,12 +16,27 @@
 
 namespace cred {
 
+// A batch whose jobs become known one at a time, as the points of a
+// kriging-believer batch do (each is chosen only after the one before), so
+// a backend can plan the first while the next is being chosen. Result i
+// belongs to the i-th job added.
+class PlanStream {
+ public:
+  virtual ~PlanStream() = default;
+  virtual void Add(PlanJob job) = 0;
+  // Waits for every job added; throws as PlanningBackend::Run does.
+  virtual std::vector<std::vector<Trajectory>> Finish() = 0;
+};
+
 class PlanningBackend {
  public:
   virtual ~PlanningBackend() = default;
   // Runs every job (possibly concurrently); result i belongs to job i.
   // Throws when a job cannot be completed.
   virtual std::vector<std::vector<Trajectory>> Run(const std::vector<PlanJob>& jobs) = 0;
+  // A stream of about `expected_jobs` jobs giving the same results as Run
+  // on them. By default the jobs are collected and Finish runs them together.
+  virtual std::unique_ptr<PlanStream> Stream(int expected_jobs);
   // The session and round the following jobs belong to (remote backends put
   // them on the wire; local ones need not care).
   virtual void BeginRound(const std::string& /*session_id*/, int /*round*/) {}

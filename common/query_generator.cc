@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <iterator>
+#include <memory>
 #include <numeric>
 #include <random>
 #include <stdexcept>
@@ -101,32 +102,36 @@ std::vector<std::vector<Trajectory>> QueryGenerator::Candidates(
   return Candidates(thetas, weights, belief, seeds, planning_ms);
 }
 
+PlanJob QueryGenerator::JobFor(const Eigen::VectorXd& theta, const Eigen::MatrixXd& weights,
+                              const Belief& belief, uint64_t seed) const {
+  const int m = options_.num_diverse_weights;
+  PlanJob job;
+  job.theta = theta;
+  job.seed = seed;
+  switch (TrajectoryStrategyOf(options_.method)) {
+    case TrajectoryStrategy::kCounterfactual:
+      job.kind = PlanJob::Kind::kOptimal;
+      job.weights = weights;
+      break;
+    case TrajectoryStrategy::kRandomRollouts:
+      job.kind = PlanJob::Kind::kRandomRollouts;
+      job.count = m;
+      break;
+    case TrajectoryStrategy::kMeanBeliefPolicy:
+      job.kind = PlanJob::Kind::kEpsilonGreedy;
+      job.weights = belief.mean.transpose().replicate(m, 1);
+      job.epsilon = options_.epsilon;
+      break;
+  }
+  return job;
+}
+
 std::vector<std::vector<Trajectory>> QueryGenerator::Candidates(
     const std::vector<Eigen::VectorXd>& thetas, const Eigen::MatrixXd& weights,
     const Belief& belief, const std::vector<uint64_t>& seeds, double* planning_ms) {
-  const TrajectoryStrategy strategy = TrajectoryStrategyOf(options_.method);
-  const int m = options_.num_diverse_weights;
   std::vector<PlanJob> jobs;
   for (size_t i = 0; i < thetas.size(); ++i) {
-    PlanJob job;
-    job.theta = thetas[i];
-    job.seed = seeds[i];
-    switch (strategy) {
-      case TrajectoryStrategy::kCounterfactual:
-        job.kind = PlanJob::Kind::kOptimal;
-        job.weights = weights;
-        break;
-      case TrajectoryStrategy::kRandomRollouts:
-        job.kind = PlanJob::Kind::kRandomRollouts;
-        job.count = m;
-        break;
-      case TrajectoryStrategy::kMeanBeliefPolicy:
-        job.kind = PlanJob::Kind::kEpsilonGreedy;
-        job.weights = belief.mean.transpose().replicate(m, 1);
-        job.epsilon = options_.epsilon;
-        break;
-    }
-    jobs.push_back(std::move(job));
+    jobs.push_back(JobFor(thetas[i], weights, belief, seeds[i]));
   }
   const auto start = std::chrono::steady_clock::now();
   auto out = backend_.Run(jobs);
@@ -266,10 +271,27 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
       // Then q at a time; each θ keeps the plan seed it has with q = 1.
       for (int i = init; i < budget;) {
         const int q = std::min(options_.bo_batch, budget - i);
-        const std::vector<Eigen::VectorXd> batch = optimizer.SuggestBatch(q);
-        std::vector<uint64_t> seeds;
-        for (int j = 0; j < q; ++j) seeds.push_back(DeriveSeed(DeriveSeed(round_seed, 1000 + i + j), 0));
-        const auto next = Candidates(batch, weights, belief, seeds, &query.planning_ms);
+        auto seed_of = [&](int j) { return DeriveSeed(DeriveSeed(round_seed, 1000 + i + j), 0); };
+        std::vector<Eigen::VectorXd> batch;
+        std::vector<std::vector<Trajectory>> next;
+        if (q == 1) {
+          batch = optimizer.SuggestBatch(1);
+          next = Candidates(batch, weights, belief, {seed_of(0)}, &query.planning_ms);
+        } else {
+          // Each point goes to the planners as soon as it is chosen, so they
+          // plan the first while the kriging believer chooses the next.
+          const std::unique_ptr<PlanStream> stream = backend_.Stream(q);
+          double sending_ms = 0.0;
+          int added = 0;
+          batch = optimizer.SuggestBatch(q, [&](const Eigen::VectorXd& theta) {
+            const auto t0 = std::chrono::steady_clock::now();
+            stream->Add(JobFor(theta, weights, belief, seed_of(added++)));
+            sending_ms += MillisecondsSince(t0);
+          });
+          const auto t0 = std::chrono::steady_clock::now();
+          next = stream->Finish();
+          query.planning_ms += sending_ms + MillisecondsSince(t0);
+        }
         for (int j = 0; j < q; ++j) optimizer.Register(batch[j], consider(batch[j], next[j]));
         i += q;
       }

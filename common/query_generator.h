@@ -97,6 +97,9 @@ class QueryGenerator {
   // `allow_unfinished`.
   Scored BestPair(const std::vector<Trajectory>& candidates, const Belief& belief,
                   bool allow_unfinished) const;
+  // The plan job of one environment for this method.
+  PlanJob JobFor(const Eigen::VectorXd& theta, const Eigen::MatrixXd& weights,
+                 const Belief& belief, uint64_t seed) const;
   // Candidate trajectories for each θ, through the backend.
   std::vector<std::vector<Trajectory>> Candidates(const std::vector<Eigen::VectorXd>& thetas,
                                                   const Eigen::MatrixXd& weights,

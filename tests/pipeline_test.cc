@@ -9,6 +9,8 @@
 #include <thread>
 #include <vector>
 
+#include "common/belief.h"
+#include "common/query_generator.h"
 #include "common/session_store.h"
 #include "common/testing/temp_dir.h"
 #include "domains/registry.h"
@@ -196,6 +198,52 @@ TEST(PipelineTest, SpeculationAsksExactlyTheQueriesItWouldWithout) {
       if (think_ms > 0) {
         EXPECT_EQ(sp.used, 4);
       }
+    }
+  }
+}
+
+// With q > 1 the designer sends each environment of a BO batch to the
+// workers as soon as the kriging believer has chosen it. The query must be
+// the one the same generator makes planning in-process, batch by batch.
+TEST(PipelineTest, StreamedBatchBoAsksWhatInProcessPlanningAsks) {
+  const testing::TempDir dir("cred_pipeline_test");
+  Pipeline p(dir.File("stream.db"), 3);
+  const Belief belief = BeliefSampler().Sample(p.domain->feature_dim(), {});
+  // 1600 streams both batch sizes here; 1 makes every batch wait and go out whole.
+  for (const int deliveries : {1600, 1}) {
+    RemotePlanningBackend::Options b;
+    b.domain = p.domain->name();
+    b.max_stream_deliveries = deliveries;
+    b.min_part_ms = 0;  // split even navigation's microsecond plans
+    b.worker_timeout_ms = 5000;  // all 3 stay live however loaded the machine
+    RemotePlanningBackend backend(p.transport, b);
+    ASSERT_TRUE(backend.WaitForWorkers(3, 10000));
+    for (const int q : {3, 8}) {
+      SCOPED_TRACE("q = " + std::to_string(q) + ", deliveries " + std::to_string(deliveries));
+      QueryGenerator::Options options;
+      options.method = Method::kCred;
+      options.environment_evaluations = 21;  // 5 initial, then 16 guided
+      options.bo_batch = q;
+      options.seed = 9;
+      // A session of its own: the workers keep the results of the requests
+      // they answered by (session, process, request id).
+      backend.BeginRound("stream-" + std::to_string(deliveries), q);
+      const Query remote = QueryGenerator(*p.domain, backend, options).Generate(belief, q);
+      LocalPlanningBackend local(*p.domain);
+      const Query in_process = QueryGenerator(*p.domain, local, options).Generate(belief, q);
+      EXPECT_EQ(remote.theta, in_process.theta);
+      EXPECT_EQ(remote.a.features, in_process.a.features);
+      EXPECT_EQ(remote.b.features, in_process.b.features);
+      EXPECT_EQ(remote.info_gain, in_process.info_gain);
+      EXPECT_EQ(remote.environments_evaluated, 21);
+    }
+    // Streamed, each of the 2 × 16 guided environments goes out in a piece
+    // for each of the 3 workers; collected, a batch is shared as by Run.
+    const RemotePlanningBackend::Stats stats = backend.stats();
+    if (deliveries == 1600) {
+      EXPECT_GT(stats.requests_sent, 2 * 16 * 3);
+    } else {
+      EXPECT_LT(stats.requests_sent, 2 * 16 * 3);
     }
   }
 }

@@ -11,6 +11,12 @@
 #include "services/wire/round_messages.h"
 
 namespace cred {
+namespace {
+int JobSize(const PlanJob& job) {
+  return job.kind == PlanJob::Kind::kRandomRollouts ? job.count
+                                                    : static_cast<int>(job.weights.rows());
+}
+}  // namespace
 
 RemotePlanningBackend::RemotePlanningBackend(Transport& transport, Options options)
     : transport_(transport),
@@ -196,9 +202,8 @@ void RemotePlanningBackend::Send(int64_t request_id, Pending& pending) {
   transport_.Publish(channels::kPlanRequest, message);
 }
 
-std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vector<PlanJob>& jobs) {
-  const auto start = std::chrono::steady_clock::now();
-  std::unique_lock<std::mutex> lock(mutex_);
+std::vector<std::string> RemotePlanningBackend::AwaitWorkersLocked(
+    std::unique_lock<std::mutex>& lock) {
   for (int waited = 0; LiveWorkersLocked().empty();) {
     const int step = std::min(options_.report_after_ms, options_.no_worker_timeout_ms - waited);
     if (step <= 0 || !cv_.wait_for(lock, std::chrono::milliseconds(step),
@@ -210,44 +215,58 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vecto
       spdlog::warn("designer: round {}: {}; still waiting", round_, NoWorkerReasonLocked(waited));
     }
   }
+  return LiveWorkersLocked();
+}
+
+double RemotePlanningBackend::ExpectedMsLocked(const PlanJob& job) const {
+  if (ms_per_trajectory_ < 0) return -1.0;
+  return ms_per_trajectory_ * (job.kind == PlanJob::Kind::kRandomRollouts
+                                   ? job.count
+                                   : static_cast<double>(job.weights.rows()));
+}
+
+void RemotePlanningBackend::DispatchLocked(size_t job, PlanJob piece, const std::string& worker,
+                                           std::vector<Part>* parts) {
+  const int64_t id = next_request_id_++;
+  Pending& p = pending_[id];
+  p.job = std::move(piece);
+  p.expected_ms = std::max(0.0, ExpectedMsLocked(p.job));
+  p.worker_id = worker;
+  parts->push_back({job, id});
+  Send(id, p);
+  ++stats_.requests_sent;
+}
+
+std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vector<PlanJob>& jobs) {
+  const auto start = std::chrono::steady_clock::now();
+  std::unique_lock<std::mutex> lock(mutex_);
   // The batch's trajectories are shared as evenly as they go among the live
   // workers (whole jobs would leave some workers planning twice as long as
   // others), but work smaller than min_part_ms a share is not fanned out.
-  std::vector<std::string> workers = LiveWorkersLocked();
+  const std::vector<std::string> workers = AwaitWorkersLocked(lock);
   int shares = static_cast<int>(workers.size());
   if (options_.min_part_ms > 0 && ms_per_trajectory_ >= 0) {
     double expected_ms = 0.0;
-    for (const PlanJob& job : jobs) {
-      expected_ms += ms_per_trajectory_ * (job.kind == PlanJob::Kind::kRandomRollouts
-                                               ? job.count
-                                               : static_cast<double>(job.weights.rows()));
-    }
+    for (const PlanJob& job : jobs) expected_ms += ExpectedMsLocked(job);
     const int floor = std::min<int>(static_cast<int>(jobs.size()), shares);
     shares = std::clamp(static_cast<int>(expected_ms / options_.min_part_ms), std::max(1, floor),
                         shares);
   }
-  struct Part {
-    size_t job;
-    int64_t request_id;
-  };
   std::vector<Part> parts;
-  size_t next_worker = 0;  // re-assignments go round the live workers
   pending_.clear();  // late results of an earlier Run() count as duplicates
   for (PlanSlice& slice : SplitPlanJobsEvenly(jobs, std::max(1, shares))) {
-    const int64_t id = next_request_id_++;
-    Pending& p = pending_[id];
-    p.job = std::move(slice.piece);
-    if (ms_per_trajectory_ >= 0) {
-      p.expected_ms = ms_per_trajectory_ * (p.job.kind == PlanJob::Kind::kRandomRollouts
-                                                ? p.job.count
-                                                : static_cast<double>(p.job.weights.rows()));
-    }
-    p.worker_id = workers[static_cast<size_t>(slice.slot) % workers.size()];
-    parts.push_back({slice.job, id});
-    Send(id, p);
-    ++stats_.requests_sent;
+    DispatchLocked(slice.job, std::move(slice.piece),
+                   workers[static_cast<size_t>(slice.slot) % workers.size()], &parts);
   }
+  return CollectLocked(lock, parts, jobs.size(), start);
+}
+
+std::vector<std::vector<Trajectory>> RemotePlanningBackend::CollectLocked(
+    std::unique_lock<std::mutex>& lock, const std::vector<Part>& parts, size_t num_jobs,
+    std::chrono::steady_clock::time_point start) {
   // Wait for every part; re-assign parts whose worker has gone silent.
+  std::vector<std::string> workers;
+  size_t next_worker = 0;  // re-assignments go round the live workers
   auto no_worker_since = std::chrono::steady_clock::now();
   for (;;) {
     const bool all_done = std::all_of(parts.begin(), parts.end(),
@@ -288,7 +307,7 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vecto
       ++stats_.reassigned;
     }
   }
-  std::vector<std::vector<Trajectory>> out(jobs.size());
+  std::vector<std::vector<Trajectory>> out(num_jobs);
   double longest_plan_ms = 0.0, longest_at_worker_ms = 0.0;
   for (const Part& part : parts) {
     const Pending& p = pending_[part.request_id];
@@ -297,11 +316,14 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vecto
   }
   const double wait_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  // Durations on two clocks, and for a stream a wait that began after the
+  // first requests: each part is capped so that they add up to the wait.
+  const double planning = std::min(longest_plan_ms, wait_ms);
+  const double queueing = std::clamp(longest_at_worker_ms - longest_plan_ms, 0.0, wait_ms - planning);
   stats_.wait_ms += wait_ms;
-  stats_.planning_ms += longest_plan_ms;
-  stats_.queueing_ms += longest_at_worker_ms - longest_plan_ms;
-  // Durations on two clocks: clamped so rounding cannot make it negative.
-  stats_.messages_ms += std::max(0.0, wait_ms - longest_at_worker_ms);
+  stats_.planning_ms += planning;
+  stats_.queueing_ms += queueing;
+  stats_.messages_ms += wait_ms - planning - queueing;
   for (const Part& part : parts) {
     Pending& p = pending_[part.request_id];
     if (!p.error.empty()) throw std::runtime_error("plan request failed: " + p.error);
@@ -310,6 +332,74 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vecto
                 std::make_move_iterator(p.trajectories.end()));
   }
   return out;
+}
+
+// Each job is split among the workers as it comes, into single trajectories,
+// each piece to the worker with the fewest trajectories of the stream so far:
+// the shares end as even as Run's, the first jobs plan while the next are
+// being chosen, and the last job is spread over many workers instead of
+// waiting for fresh ones. A batch whose pieces would exceed
+// Options::max_stream_deliveries is collected and run whole instead.
+class RemotePlanningBackend::RemoteStream : public PlanStream {
+ public:
+  RemoteStream(RemotePlanningBackend& backend, int expected_jobs)
+      : b_(backend), expected_jobs_(std::max(1, expected_jobs)) {}
+
+  void Add(PlanJob job) override {
+    std::unique_lock<std::mutex> lock(b_.mutex_);
+    if (workers_.empty() && !collecting_) {
+      workers_ = b_.AwaitWorkersLocked(lock);
+      const int64_t m = std::max<int64_t>(1, JobSize(job));
+      const int64_t w = static_cast<int64_t>(workers_.size());
+      if (std::min(m, w) * expected_jobs_ * w > b_.options_.max_stream_deliveries) {
+        collecting_ = true;  // planned together in Finish, as by Run
+        workers_.clear();
+      } else {
+        load_.assign(workers_.size(), 0);
+        b_.pending_.clear();  // late results of an earlier Run() count as duplicates
+      }
+    }
+    if (collecting_) {
+      collected_.push_back(std::move(job));
+      return;
+    }
+    const int size = JobSize(job);
+    int pieces = std::min(std::max(size, 1), static_cast<int>(workers_.size()));
+    if (b_.options_.min_part_ms > 0 && b_.ms_per_trajectory_ >= 0) {
+      pieces = std::clamp(static_cast<int>(b_.ExpectedMsLocked(job) / b_.options_.min_part_ms), 1,
+                          pieces);
+    }
+    const size_t index = jobs_++;
+    for (PlanJob& piece : SplitPlanJob(job, pieces)) {
+      // Pieces come largest first; each goes to the least loaded worker.
+      const size_t least = static_cast<size_t>(
+          std::min_element(load_.begin(), load_.end()) - load_.begin());
+      load_[least] += JobSize(piece);
+      b_.DispatchLocked(index, std::move(piece), workers_[least], &parts_);
+    }
+  }
+
+  std::vector<std::vector<Trajectory>> Finish() override {
+    if (collecting_) return b_.Run(collected_);
+    const auto start = std::chrono::steady_clock::now();
+    std::unique_lock<std::mutex> lock(b_.mutex_);
+    return b_.CollectLocked(lock, parts_, jobs_, start);
+  }
+
+ private:
+  RemotePlanningBackend& b_;
+  std::vector<std::string> workers_;  // live when the first job came
+  std::vector<int> load_;             // trajectories sent to each of workers_
+  std::vector<Part> parts_;
+  size_t jobs_ = 0;
+  int64_t expected_jobs_;
+  // Past max_stream_deliveries: the jobs wait for Finish and go out together.
+  bool collecting_ = false;
+  std::vector<PlanJob> collected_;
+};
+
+std::unique_ptr<PlanStream> RemotePlanningBackend::Stream(int expected_jobs) {
+  return std::make_unique<RemoteStream>(*this, expected_jobs);
 }
 
 }  // namespace cred

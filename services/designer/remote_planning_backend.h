@@ -16,9 +16,11 @@
 // domain fingerprint (another map, model or config) get no work and are named
 // when no worker can take it.
 
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -47,6 +49,13 @@ class RemotePlanningBackend : public PlanningBackend {
     // work smaller than a message round trip is not fanned out. 0: always
     // split across every live worker.
     double min_part_ms = 2.0;
+    // A streamed batch (Stream) goes out job by job, each in single-
+    // trajectory pieces to as many workers, only while its requests times the
+    // workers that hear each of them stay within this; a larger one is run
+    // whole, as by Run. udpm delivers every request to every process on the
+    // group, and on a few cores that work, moved onto the designer's critical
+    // path, costs more than the overlap gains (docs/scaling.md).
+    int max_stream_deliveries = 1600;
     // A result not heard this long after its request, beyond the request's
     // expected planning time × 4, makes the request go out again.
     int resend_after_ms = 15;
@@ -63,6 +72,9 @@ class RemotePlanningBackend : public PlanningBackend {
   void BeginRound(const std::string& session_id, int round) override;
 
   std::vector<std::vector<Trajectory>> Run(const std::vector<PlanJob>& jobs) override;
+  // Sends each job on as soon as it is added (a kriging-believer batch: the
+  // workers plan the first environments while the designer chooses the next).
+  std::unique_ptr<PlanStream> Stream(int expected_jobs) override;
 
   // Workers heard from within worker_timeout_ms, sorted by id.
   std::vector<std::string> LiveWorkers() const;
@@ -77,7 +89,9 @@ class RemotePlanningBackend : public PlanningBackend {
     int64_t resent = 0;              // requests re-sent after loss or a worker's restart
     int64_t duplicates_dropped = 0;  // results for requests already done
     int64_t results_received = 0;
-    // Time inside Run(), split as wait = planning + queueing + messages:
+    // Time inside Run() (for a stream: inside Finish(), while the designer
+    // waits), split as wait = planning + queueing + messages, each capped so
+    // that they add up to the wait:
     // planning is the workers' planning on the critical path (per Run, the
     // longest plan_ms of its requests: they run in parallel); queueing is
     // the longest time a request spent at its worker (queue_ms + plan_ms)
@@ -106,12 +120,30 @@ class RemotePlanningBackend : public PlanningBackend {
     std::string error;
     std::vector<Trajectory> trajectories;
   };
+  struct Part {
+    size_t job;
+    int64_t request_id;
+  };
+  class RemoteStream;
   void OnHeartbeat(const heartbeat_t& beat);
   void OnResult(const plan_result_t& result);
   // Requires mutex_.
   std::vector<std::string> LiveWorkersLocked() const;
   std::string NoWorkerReasonLocked(int waited_ms) const;
   void Send(int64_t request_id, Pending& pending);
+  // The live workers, once there is one (waiting and warning as Run does).
+  std::vector<std::string> AwaitWorkersLocked(std::unique_lock<std::mutex>& lock);
+  // From the workers' average time per trajectory; < 0 before any result.
+  double ExpectedMsLocked(const PlanJob& job) const;
+  // Sends `piece` of jobs[job] to `worker` and records it in *parts.
+  void DispatchLocked(size_t job, PlanJob piece, const std::string& worker,
+                      std::vector<Part>* parts);
+  // Waits for every part (re-sending and re-assigning), adds to the stats
+  // the wait since `start`, and returns the trajectories of each job.
+  std::vector<std::vector<Trajectory>> CollectLocked(std::unique_lock<std::mutex>& lock,
+                                                     const std::vector<Part>& parts,
+                                                     size_t num_jobs,
+                                                     std::chrono::steady_clock::time_point start);
 
   Transport& transport_;
   Options options_;
