@@ -209,17 +209,18 @@ TEST(PipelineTest, StreamedBatchBoAsksWhatInProcessPlanningAsks) {
   const testing::TempDir dir("cred_pipeline_test");
   Pipeline p(dir.File("stream.db"), 3);
   const Belief belief = BeliefSampler().Sample(p.domain->feature_dim(), {});
-  // 1600 streams both batch sizes here; 1 makes every batch wait and go out whole.
-  for (const int deliveries : {1600, 1}) {
+  // A large budget streams both batch sizes here; 0 makes every batch wait
+  // and go out whole.
+  for (const double deliveries : {1e9, 0.0}) {
     RemotePlanningBackend::Options b;
     b.domain = p.domain->name();
-    b.max_stream_deliveries = deliveries;
+    b.stream_deliveries_per_plan_ms = deliveries;
     b.min_part_ms = 0;  // split even navigation's microsecond plans
     b.worker_timeout_ms = 5000;  // all 3 stay live however loaded the machine
     RemotePlanningBackend backend(p.transport, b);
     ASSERT_TRUE(backend.WaitForWorkers(3, 10000));
     for (const int q : {3, 8}) {
-      SCOPED_TRACE("q = " + std::to_string(q) + ", deliveries " + std::to_string(deliveries));
+      SCOPED_TRACE("q = " + std::to_string(q) + (deliveries > 0 ? ", streamed" : ", whole"));
       QueryGenerator::Options options;
       options.method = Method::kCred;
       options.environment_evaluations = 21;  // 5 initial, then 16 guided
@@ -227,7 +228,7 @@ TEST(PipelineTest, StreamedBatchBoAsksWhatInProcessPlanningAsks) {
       options.seed = 9;
       // A session of its own: the workers keep the results of the requests
       // they answered by (session, process, request id).
-      backend.BeginRound("stream-" + std::to_string(deliveries), q);
+      backend.BeginRound(deliveries > 0 ? "streamed" : "whole", q);
       const Query remote = QueryGenerator(*p.domain, backend, options).Generate(belief, q);
       LocalPlanningBackend local(*p.domain);
       const Query in_process = QueryGenerator(*p.domain, local, options).Generate(belief, q);
@@ -240,7 +241,7 @@ TEST(PipelineTest, StreamedBatchBoAsksWhatInProcessPlanningAsks) {
     // Streamed, each of the 2 × 16 guided environments goes out in a piece
     // for each of the 3 workers; collected, a batch is shared as by Run.
     const RemotePlanningBackend::Stats stats = backend.stats();
-    if (deliveries == 1600) {
+    if (deliveries > 0) {
       EXPECT_GT(stats.requests_sent, 2 * 16 * 3);
     } else {
       EXPECT_LT(stats.requests_sent, 2 * 16 * 3);

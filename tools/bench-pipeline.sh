@@ -6,8 +6,8 @@
 #   udpm    one process per service over udpm:// (deploy/launch.sh), inside a
 #           private network namespace (needs root)
 # For memq and udpm the designer measures, within the run, how long it waited
-# for planner workers and splits it with the workers' reports: planning (the
-# longest plan of each batch), queueing (requests waiting at busy workers of an
+# for planner workers and splits it with the workers' reports: planning (each
+# worker's plans of a batch added up, on average over the workers), queueing (requests waiting at busy workers of an
 # unbalanced split) and messages (the rest: messages in flight, dispatch,
 # re-sends); "msg share" is the messages' part of a round.
 #

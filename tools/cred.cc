@@ -320,8 +320,8 @@ int Run(const RunFlags& flags, TerminationWatch* termination_watch) {
     const auto stats = remote.stats();
     const double n = static_cast<double>(summary.rounds.size());
     const auto share = [&](double ms) { return total_ms > 0 ? 100.0 * ms / total_ms : 0.0; };
-    std::printf("Per round: %.1f ms waiting for planner workers = %.1f ms on the longest plan of "
-                "each batch + %.1f ms queued at busy or unbalanced workers + %.1f ms messages "
+    std::printf("Per round: %.1f ms waiting for planner workers = %.1f ms planning on the "
+                "critical path per worker + %.1f ms queued at busy or unbalanced workers + %.1f ms messages "
                 "in flight (queueing %.1f%%, messages %.1f%% of a round); %lld requests, %lld "
                 "re-sent, %lld re-assigned, %lld duplicate results dropped\n",
                 stats.wait_ms / n, stats.planning_ms / n, stats.queueing_ms / n,

@@ -308,18 +308,28 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::CollectLocked(
     }
   }
   std::vector<std::vector<Trajectory>> out(num_jobs);
-  double longest_plan_ms = 0.0, longest_at_worker_ms = 0.0;
+  // Planning on the critical path: each worker's plans of the batch run one
+  // after another, so it is their total per worker, on average over the
+  // workers that had any (a worker's several pieces of a streamed batch are
+  // planning, not queueing). Beyond it, the longest a request spent at its
+  // worker counts as queued at a busy or unbalanced worker.
+  std::map<std::string, double> planned_ms;  // worker → its plans' total
+  double longest_at_worker_ms = 0.0;
   for (const Part& part : parts) {
     const Pending& p = pending_[part.request_id];
-    longest_plan_ms = std::max(longest_plan_ms, p.plan_ms);
+    planned_ms[p.worker_id] += p.plan_ms;
     longest_at_worker_ms = std::max(longest_at_worker_ms, p.queue_ms + p.plan_ms);
   }
+  double mean_planned_ms = 0.0;
+  for (const auto& [worker, ms] : planned_ms) mean_planned_ms += ms;
+  if (!planned_ms.empty()) mean_planned_ms /= static_cast<double>(planned_ms.size());
   const double wait_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   // Durations on two clocks, and for a stream a wait that began after the
   // first requests: each part is capped so that they add up to the wait.
-  const double planning = std::min(longest_plan_ms, wait_ms);
-  const double queueing = std::clamp(longest_at_worker_ms - longest_plan_ms, 0.0, wait_ms - planning);
+  const double planning = std::min(mean_planned_ms, wait_ms);
+  const double queueing =
+      std::clamp(longest_at_worker_ms - mean_planned_ms, 0.0, wait_ms - planning);
   stats_.wait_ms += wait_ms;
   stats_.planning_ms += planning;
   stats_.queueing_ms += queueing;
@@ -339,7 +349,8 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::CollectLocked(
 // the shares end as even as Run's, the first jobs plan while the next are
 // being chosen, and the last job is spread over many workers instead of
 // waiting for fresh ones. A batch whose pieces would exceed
-// Options::max_stream_deliveries is collected and run whole instead.
+// Options::stream_deliveries_per_plan_ms, or sent before any plan time was
+// measured, is collected and run whole instead.
 class RemotePlanningBackend::RemoteStream : public PlanStream {
  public:
   RemoteStream(RemotePlanningBackend& backend, int expected_jobs)
@@ -351,7 +362,9 @@ class RemotePlanningBackend::RemoteStream : public PlanStream {
       workers_ = b_.AwaitWorkersLocked(lock);
       const int64_t m = std::max<int64_t>(1, JobSize(job));
       const int64_t w = static_cast<int64_t>(workers_.size());
-      if (std::min(m, w) * expected_jobs_ * w > b_.options_.max_stream_deliveries) {
+      const double deliveries = static_cast<double>(std::min(m, w) * expected_jobs_ * w);
+      if (b_.ms_per_trajectory_ < 0 ||
+          deliveries > b_.options_.stream_deliveries_per_plan_ms * b_.ms_per_trajectory_) {
         collecting_ = true;  // planned together in Finish, as by Run
         workers_.clear();
       } else {
@@ -393,7 +406,7 @@ class RemotePlanningBackend::RemoteStream : public PlanStream {
   std::vector<Part> parts_;
   size_t jobs_ = 0;
   int64_t expected_jobs_;
-  // Past max_stream_deliveries: the jobs wait for Finish and go out together.
+  // Past the delivery budget: the jobs wait for Finish and go out together.
   bool collecting_ = false;
   std::vector<PlanJob> collected_;
 };

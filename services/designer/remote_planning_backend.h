@@ -51,11 +51,13 @@ class RemotePlanningBackend : public PlanningBackend {
     double min_part_ms = 2.0;
     // A streamed batch (Stream) goes out job by job, each in single-
     // trajectory pieces to as many workers, only while its requests times the
-    // workers that hear each of them stay within this; a larger one is run
+    // workers that hear each of them stay within this many per millisecond
+    // of the workers' measured time per trajectory; otherwise it is run
     // whole, as by Run. udpm delivers every request to every process on the
-    // group, and on a few cores that work, moved onto the designer's critical
-    // path, costs more than the overlap gains (docs/scaling.md).
-    int max_stream_deliveries = 1600;
+    // group: on a few cores that work, moved onto the designer's critical
+    // path, costs more than the overlap gains unless the plans are long
+    // (docs/scaling.md).
+    double stream_deliveries_per_plan_ms = 80.0;
     // A result not heard this long after its request, beyond the request's
     // expected planning time × 4, makes the request go out again.
     int resend_after_ms = 15;
@@ -91,14 +93,14 @@ class RemotePlanningBackend : public PlanningBackend {
     int64_t results_received = 0;
     // Time inside Run() (for a stream: inside Finish(), while the designer
     // waits), split as wait = planning + queueing + messages, each capped so
-    // that they add up to the wait:
-    // planning is the workers' planning on the critical path (per Run, the
-    // longest plan_ms of its requests: they run in parallel); queueing is
-    // the longest time a request spent at its worker (queue_ms + plan_ms)
-    // beyond that, i.e. requests queued behind others at a busy worker of an
-    // unbalanced split; messages is the rest, the time no worker held the
-    // slowest request: messages in flight, dispatch, re-sends and
-    // re-assignment.
+    // that they add up to the wait: planning is the workers' planning on the
+    // critical path (per batch, the total plan_ms of each worker's requests,
+    // on average over the workers that had any: they plan in parallel, each
+    // its requests one after another); queueing is the longest time a request
+    // spent at its worker (queue_ms + plan_ms) beyond that, i.e. requests
+    // queued behind others at a busy worker of an unbalanced split; messages
+    // is the rest, the time no worker held the slowest request: messages in
+    // flight, dispatch, re-sends and re-assignment.
     double wait_ms = 0.0;
     double planning_ms = 0.0;
     double queueing_ms = 0.0;
