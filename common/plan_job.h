@@ -29,6 +29,12 @@ struct PlanJob {
 // sane sizes); throws InvalidArgument saying what is wrong.
 void ValidatePlanJob(const Domain& domain, const PlanJob& job);
 
+// The trajectories the job makes: `count` rollouts, or one per row of weights.
+inline int PlanJobSize(const PlanJob& job) {
+  return job.kind == PlanJob::Kind::kRandomRollouts ? job.count
+                                                    : static_cast<int>(job.weights.rows());
+}
+
 // Validates and executes the job. Thread-safe (Domain planning is pure).
 std::vector<Trajectory> ExecutePlanJob(const Domain& domain, const PlanJob& job);
 

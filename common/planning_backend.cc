@@ -8,16 +8,10 @@
 
 namespace cred {
 
-namespace {
-int JobSize(const PlanJob& job) {
-  return job.kind == PlanJob::Kind::kRandomRollouts ? job.count
-                                                    : static_cast<int>(job.weights.rows());
-}
-}  // namespace
-
 PlanJob SlicePlanJob(const PlanJob& job, int begin, int size) {
-  CRED_CHECK_ARG(begin >= 0 && size >= 0 && begin + size <= JobSize(job),
-                 "slice [" << begin << ", " << begin + size << ") of a job of " << JobSize(job));
+  const int total = PlanJobSize(job);
+  CRED_CHECK_ARG(begin >= 0 && size >= 0 && begin + size <= total,
+                 "slice [" << begin << ", " << begin + size << ") of a job of " << total);
   PlanJob part = job;
   if (job.kind == PlanJob::Kind::kRandomRollouts) {
     part.count = size;
@@ -30,7 +24,7 @@ PlanJob SlicePlanJob(const PlanJob& job, int begin, int size) {
 
 std::vector<PlanJob> SplitPlanJob(const PlanJob& job, int parts) {
   CRED_CHECK_ARG(parts >= 1, "parts must be >= 1, got " << parts);
-  const int total = JobSize(job);
+  const int total = PlanJobSize(job);
   parts = std::max(1, std::min(parts, total));
   std::vector<PlanJob> out;
   int begin = 0;
@@ -45,12 +39,12 @@ std::vector<PlanJob> SplitPlanJob(const PlanJob& job, int parts) {
 std::vector<PlanSlice> SplitPlanJobsEvenly(const std::vector<PlanJob>& jobs, int slots) {
   CRED_CHECK_ARG(slots >= 1, "slots must be >= 1, got " << slots);
   long total = 0;
-  for (const PlanJob& job : jobs) total += JobSize(job);
+  for (const PlanJob& job : jobs) total += PlanJobSize(job);
   std::vector<PlanSlice> out;
   int slot = 0;
   long quota = total / slots + (0 < total % slots ? 1 : 0);  // of the current slot
   for (size_t j = 0; j < jobs.size(); ++j) {
-    const int size = JobSize(jobs[j]);
+    const int size = PlanJobSize(jobs[j]);
     if (size == 0) {  // nothing to plan, but the job still needs its (empty) answer
       out.push_back({j, jobs[j], slot});
       continue;

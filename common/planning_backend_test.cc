@@ -24,9 +24,7 @@ PlanJob OptimalJob(int rows, double tag) {
 std::map<int, int> SlotSizes(const std::vector<PlanSlice>& slices) {
   std::map<int, int> sizes;
   for (const PlanSlice& s : slices) {
-    sizes[s.slot] += s.piece.kind == PlanJob::Kind::kRandomRollouts
-                         ? s.piece.count
-                         : static_cast<int>(s.piece.weights.rows());
+    sizes[s.slot] += PlanJobSize(s.piece);
   }
   return sizes;
 }

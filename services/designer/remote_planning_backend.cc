@@ -11,12 +11,6 @@
 #include "services/wire/round_messages.h"
 
 namespace cred {
-namespace {
-int JobSize(const PlanJob& job) {
-  return job.kind == PlanJob::Kind::kRandomRollouts ? job.count
-                                                    : static_cast<int>(job.weights.rows());
-}
-}  // namespace
 
 RemotePlanningBackend::RemotePlanningBackend(Transport& transport, Options options)
     : transport_(transport),
@@ -135,9 +129,7 @@ void RemotePlanningBackend::OnResult(const plan_result_t& result) {
   } else {
     try {
       for (const auto& t : result.trajectories) p.trajectories.push_back(FromMessage(t));
-      const size_t expected = p.job.kind == PlanJob::Kind::kRandomRollouts
-                                  ? static_cast<size_t>(p.job.count)
-                                  : static_cast<size_t>(p.job.weights.rows());
+      const size_t expected = static_cast<size_t>(PlanJobSize(p.job));
       CRED_CHECK_ARG(p.trajectories.size() == expected,
                      "result has " << p.trajectories.size() << " trajectories, expected "
                                    << expected);
@@ -220,9 +212,7 @@ std::vector<std::string> RemotePlanningBackend::AwaitWorkersLocked(
 
 double RemotePlanningBackend::ExpectedMsLocked(const PlanJob& job) const {
   if (ms_per_trajectory_ < 0) return -1.0;
-  return ms_per_trajectory_ * (job.kind == PlanJob::Kind::kRandomRollouts
-                                   ? job.count
-                                   : static_cast<double>(job.weights.rows()));
+  return ms_per_trajectory_ * PlanJobSize(job);
 }
 
 void RemotePlanningBackend::DispatchLocked(size_t job, PlanJob piece, const std::string& worker,
@@ -360,7 +350,7 @@ class RemotePlanningBackend::RemoteStream : public PlanStream {
     std::unique_lock<std::mutex> lock(b_.mutex_);
     if (workers_.empty() && !collecting_) {
       workers_ = b_.AwaitWorkersLocked(lock);
-      const int64_t m = std::max<int64_t>(1, JobSize(job));
+      const int64_t m = std::max<int64_t>(1, PlanJobSize(job));
       const int64_t w = static_cast<int64_t>(workers_.size());
       const double deliveries = static_cast<double>(std::min(m, w) * expected_jobs_ * w);
       if (b_.ms_per_trajectory_ < 0 ||
@@ -376,7 +366,7 @@ class RemotePlanningBackend::RemoteStream : public PlanStream {
       collected_.push_back(std::move(job));
       return;
     }
-    const int size = JobSize(job);
+    const int size = PlanJobSize(job);
     int pieces = std::min(std::max(size, 1), static_cast<int>(workers_.size()));
     if (b_.options_.min_part_ms > 0 && b_.ms_per_trajectory_ >= 0) {
       pieces = std::clamp(static_cast<int>(b_.ExpectedMsLocked(job) / b_.options_.min_part_ms), 1,
@@ -387,7 +377,7 @@ class RemotePlanningBackend::RemoteStream : public PlanStream {
       // Pieces come largest first; each goes to the least loaded worker.
       const size_t least = static_cast<size_t>(
           std::min_element(load_.begin(), load_.end()) - load_.begin());
-      load_[least] += JobSize(piece);
+      load_[least] += PlanJobSize(piece);
       b_.DispatchLocked(index, std::move(piece), workers_[least], &parts_);
     }
   }
