@@ -1,4 +1,5 @@
-// Lunar Lander speed: simulator steps per second and planner time per (θ, w).
+// Lunar Lander speed: simulator steps per second, planner time per (θ, w) and
+// the work a plan does (search rollouts and steps, replays).
 // Targets on the 2-core development machine: ≥ 50,000 steps/s, ≤ 100 ms per plan.
 
 #include <benchmark/benchmark.h>
@@ -9,6 +10,7 @@
 #include <memory>
 
 #include "domains/lunar_lander/lander_simulator.h"
+#include "domains/lunar_lander/landing_planner.h"
 #include "domains/lunar_lander/lunar_lander_domain.h"
 
 namespace cred {
@@ -60,6 +62,33 @@ void BM_Plan(benchmark::State& state) {
   state.counters["landed"] = static_cast<double>(landed) / std::max<size_t>(i, 1);
 }
 BENCHMARK(BM_Plan)->Unit(benchmark::kMillisecond);
+
+// The same 16 cases through the planner alone, counting its work: search
+// rollouts and steps (cheap solver) and full-fidelity replays with their steps.
+void BM_PlannerWork(benchmark::State& state) {
+  const LandingPlanner planner{LandingPlanner::Options{}};
+  size_t i = 0;
+  double search_rollouts = 0, search_steps = 0, replays = 0, replay_steps = 0, iterations = 0;
+  for (auto _ : state) {
+    LunarLanderSimulator::Options sim;
+    sim.wind_power = 1.0 + 19.0 * static_cast<double>(i % 16) / 15;
+    const double a = 2.399963 * static_cast<double>((i * 7) % 16);
+    const LandingPlanner::Summary s = planner.Plan(sim, Eigen::Vector2d(std::cos(a), std::sin(a)));
+    search_rollouts += s.search_rollouts;
+    search_steps += s.search_steps;
+    replays += s.replays;
+    replay_steps += s.rollout.steps;
+    iterations += s.iterations;
+    ++i;
+  }
+  const double n = static_cast<double>(std::max<size_t>(i, 1));
+  state.counters["iterations"] = iterations / n;
+  state.counters["search_rollouts"] = search_rollouts / n;
+  state.counters["search_steps"] = search_steps / n;
+  state.counters["replays"] = replays / n;
+  state.counters["plan_steps"] = replay_steps / n;
+}
+BENCHMARK(BM_PlannerWork)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace cred

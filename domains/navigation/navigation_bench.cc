@@ -1,7 +1,9 @@
 // Plan time per (θ, w): the route search plus the trajectory's features.
 // Targets on the development machine: the default map under 1 ms,
 // aguascalientes.osm.pbf under 5 ms, a 10,000-node synthetic city under 30 ms.
-// Each map also reports the figures of Measure below.
+// Each map also reports the figures of Measure below. The Completions
+// benchmarks time MBP's ε-greedy rollouts, whose random steps each need an
+// exact best completion of the route (CompletionLoop).
 
 #include <benchmark/benchmark.h>
 
@@ -120,19 +122,27 @@ void BM_PlanDefaultMap(benchmark::State& state) {
 }
 BENCHMARK(BM_PlanDefaultMap)->Unit(benchmark::kMicrosecond);
 
-void BM_PlanAguascalientes(benchmark::State& state) {
+// The domain on aguascalientes.osm.pbf (read from ../shared/), or nullptr
+// with the benchmark skipped when the map is absent.
+const NavigationDomain* Aguascalientes(benchmark::State& state) {
   const std::string path = std::string(CRED_SOURCE_DIR) + "/../shared/data/osm/aguascalientes.osm.pbf";
   if (!std::filesystem::exists(path)) {
     state.SkipWithError(("map " + path + " is absent").c_str());
-    return;
+    return nullptr;
   }
   static const NavigationDomain domain([&] {
     NavigationDomain::Options options;
     options.map_path = path;
     return options;
   }());
-  static const MapFigures figures = Measure(domain, true);
-  PlanLoop(state, domain, figures);
+  return &domain;
+}
+
+void BM_PlanAguascalientes(benchmark::State& state) {
+  const NavigationDomain* domain = Aguascalientes(state);
+  if (domain == nullptr) return;
+  static const MapFigures figures = Measure(*domain, true);
+  PlanLoop(state, *domain, figures);
 }
 BENCHMARK(BM_PlanAguascalientes)->Unit(benchmark::kMillisecond);
 
@@ -156,6 +166,78 @@ void BM_PlanAguascalientesBound(benchmark::State& state) {
   PlanLoop(state, *domain, figures);
 }
 BENCHMARK(BM_PlanAguascalientesBound)->Arg(115)->Arg(125)->Arg(130)->Unit(benchmark::kMillisecond);
+
+// MBP's rollouts: the plan for w, and after each random step (probability
+// ε = 0.25, as NavigationDomain::EpsilonGreedyRollout) the best completion
+// of the route so far. Over PlanLoop's 16 (θ, w) and 4 rollouts each (64
+// rollouts an iteration): completions per rollout, their search nodes (the
+// same on any machine) and the slowest single completion. With `prior_mean`,
+// the 16 are instead the default θ and the w of an MBP session's first round
+// on Aguascalientes (the belief prior's mean: near zero, the length weight
+// slightly positive, so longer routes pay and the search must rule out many
+// near-best ones): the case that made those rounds take 80 s.
+void CompletionLoop(benchmark::State& state, const NavigationDomain& domain, bool prior_mean = false) {
+  const SimpleRoutePlanner planner(domain.graph(), domain.start_node(), domain.goal_node(), domain.max_length_m());
+  SplitMix64 draws(1);  // PlanLoop's draws
+  std::vector<std::vector<double>> rewards;
+  for (int i = 0; i < 16; ++i) {
+    Eigen::VectorXd theta(domain.parameter_space().dim());
+    for (int k = 0; k < theta.size(); ++k) theta[k] = draws.Uniform();
+    Eigen::VectorXd w = RandomUnit(draws, domain.feature_dim());
+    if (prior_mean) {  // the default terrain set's 5 features
+      theta = domain.default_theta();
+      w = Eigen::VectorXd(5);
+      w << 0.0214, 0.00062, -0.0254, -0.2291, 0.2033;
+    }
+    rewards.push_back(domain.EdgeRewards(*domain.MakeEnvironment(theta), w));
+  }
+  std::vector<std::vector<int>> plans;
+  for (const std::vector<double>& r : rewards) plans.push_back(planner.Best(r).edges);
+  double completions = 0, expansions = 0, max_ms = 0, rollouts = 0;
+  for (auto _ : state) {
+    for (size_t c = 0; c < rewards.size(); ++c) {
+      for (uint64_t seed = 0; seed < 4; ++seed) {
+        SplitMix64 rng(seed * 16 + c);
+        std::vector<int> plan = plans[c], edges;
+        while (edges.size() < plan.size()) {
+          int e = plan[edges.size()];
+          if (rng.Uniform() < 0.25) {
+            const std::vector<int> next = planner.Continuations(edges);
+            e = next[rng.Below(static_cast<int>(next.size()))];
+          }
+          edges.push_back(e);
+          if (e == plan[edges.size() - 1]) continue;
+          const auto t0 = std::chrono::steady_clock::now();
+          const SimpleRoutePlanner::Route r = planner.BestCompletion(rewards[c], edges);
+          max_ms = std::max(max_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+          plan = r.edges;
+          ++completions;
+          expansions += static_cast<double>(r.expansions);
+        }
+        ++rollouts;
+      }
+    }
+  }
+  state.counters["completions_per_rollout"] = completions / std::max(rollouts, 1.0);
+  state.counters["search_nodes_per_completion"] = expansions / std::max(completions, 1.0);
+  state.counters["max_completion_ms"] = max_ms;
+}
+
+void BM_CompletionsDefaultMap(benchmark::State& state) {
+  static const NavigationDomain domain(NavigationDomain::Options{});
+  CompletionLoop(state, domain);
+}
+BENCHMARK(BM_CompletionsDefaultMap)->Unit(benchmark::kMillisecond);
+
+void BM_CompletionsAguascalientes(benchmark::State& state) {
+  if (const NavigationDomain* domain = Aguascalientes(state)) CompletionLoop(state, *domain);
+}
+BENCHMARK(BM_CompletionsAguascalientes)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+void BM_CompletionsAguascalientesPriorMean(benchmark::State& state) {
+  if (const NavigationDomain* domain = Aguascalientes(state)) CompletionLoop(state, *domain, true);
+}
+BENCHMARK(BM_CompletionsAguascalientesPriorMean)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 const NavigationDomain& SyntheticCity10k() {
   static const NavigationDomain domain(

@@ -334,7 +334,9 @@ Trajectory NavigationDomain::EpsilonGreedyRollout(const Environment& env, const 
   const std::vector<double> rewards = EdgeRewards(env, w);
   // The route the greedy steps follow: the plan, and after each random step
   // off it the best completion of the route so far.
-  std::vector<int> plan = planner_->Best(rewards).edges;
+  std::vector<double> key(env.theta().data(), env.theta().data() + env.theta().size());
+  key.insert(key.end(), w.data(), w.data() + w.size());
+  std::vector<int> plan = plans_.GetOrCompute(key, [&] { return planner_->Best(rewards).edges; });
   SplitMix64 rng(StreamSeed(seed, 0));
   std::vector<int> edges;
   while (edges.size() < plan.size()) {

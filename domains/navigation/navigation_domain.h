@@ -41,6 +41,7 @@
 #include <vector>
 
 #include "common/domain.h"
+#include "common/memo_cache.h"
 #include "domains/navigation/osm_import.h"
 #include "domains/navigation/street_graph.h"
 #include "domains/navigation/terrain.h"
@@ -190,6 +191,10 @@ class NavigationDomain : public Domain {
   std::vector<std::vector<Eigen::Vector2d>> segment_points_;  // projected geometry, metres
   mutable std::once_flag ranges_once_;
   mutable FeatureRanges ranges_;
+  // The plan of each (θ, w) that ε-greedy rollouts start from: MBP asks for
+  // many rollouts of one mean-belief w, and the exact plan can take far
+  // longer than the rollout's own steps.
+  MemoCache<std::vector<int>> plans_;
 };
 
 }  // namespace cred

@@ -510,6 +510,33 @@ TEST(NavigationDomain, EpsilonGreedyRollouts) {
   for (uint64_t seed = 0; seed < 5; ++seed) ExpectValidWalk(d, d.EpsilonGreedyRollout(*env, w, 1.0, seed));
 }
 
+// Rollouts start from a memo of each (θ, w)'s plan: a domain that has planned
+// other (θ, w) before gives the rollouts of a domain that never planned.
+TEST(NavigationDomain, EpsilonGreedyRolloutsAreTheSameWithTheirPlansKept) {
+  const NavigationDomain warm(SmallCity(), Defaults());
+  const Eigen::VectorXd w = warm.user_study_weights();
+  const std::vector<Eigen::VectorXd> thetas = {Eigen::VectorXd::Zero(warm.default_theta().size()),
+                                               Eigen::VectorXd::Ones(warm.default_theta().size())};
+  const std::vector<Eigen::VectorXd> weights = {w, -w};
+  // The memo's key must hold θ and w: each of them alone changes the plan.
+  EXPECT_NE(warm.Plan(*warm.MakeEnvironment(thetas[0]), w).states,
+            warm.Plan(*warm.MakeEnvironment(thetas[1]), w).states);
+  EXPECT_NE(warm.Plan(*warm.MakeEnvironment(thetas[0]), w).states,
+            warm.Plan(*warm.MakeEnvironment(thetas[0]), -w).states);
+  for (int pass = 0; pass < 2; ++pass) {
+    for (const Eigen::VectorXd& theta : thetas) {
+      for (const Eigen::VectorXd& v : weights) {
+        for (uint64_t seed = 0; seed < 3; ++seed) {
+          const NavigationDomain cold(SmallCity(), Defaults());
+          EXPECT_EQ(warm.EpsilonGreedyRollout(*warm.MakeEnvironment(theta), v, 0.25, seed).states,
+                    cold.EpsilonGreedyRollout(*cold.MakeEnvironment(theta), v, 0.25, seed).states)
+              << "pass " << pass << ", θ " << theta.transpose() << ", w " << v.transpose() << ", seed " << seed;
+        }
+      }
+    }
+  }
+}
+
 TEST(NavigationDomain, FeatureRangesCoverSampledTrajectories) {
   const NavigationDomain d(Defaults());
   std::vector<FeatureRanges> concurrent(4);
