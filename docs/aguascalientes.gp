@@ -13,13 +13,16 @@ set format x '%.0f'
 set style fill transparent solid 0.2 noborder
 set title 'Baselines'
 plot 'aguascalientes.dat' index 2 using 1:3:4 with filledcurves lc rgb '#d62728' notitle, 'aguascalientes.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'CRED', \
-     'aguascalientes.dat' index 3 using 1:3:4 with filledcurves lc rgb '#2ca02c' notitle, 'aguascalientes.dat' index 3 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'RR'
+     'aguascalientes.dat' index 6 using 1:3:4 with filledcurves lc rgb '#2ca02c' notitle, 'aguascalientes.dat' index 6 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'RR', \
+     'aguascalientes.dat' index 3 using 1:3:4 with filledcurves lc rgb '#9467bd' notitle, 'aguascalientes.dat' index 3 using 1:2 with lines lw 2 lc rgb '#9467bd' title 'MBP'
 set title 'Ablations'
 plot 'aguascalientes.dat' index 2 using 1:3:4 with filledcurves lc rgb '#d62728' notitle, 'aguascalientes.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'CRED', \
-     'aguascalientes.dat' index 0 using 1:3:4 with filledcurves lc rgb '#1f77b4' notitle, 'aguascalientes.dat' index 0 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'CR'
+     'aguascalientes.dat' index 0 using 1:3:4 with filledcurves lc rgb '#1f77b4' notitle, 'aguascalientes.dat' index 0 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'CR', \
+     'aguascalientes.dat' index 5 using 1:3:4 with filledcurves lc rgb '#ff7f0e' notitle, 'aguascalientes.dat' index 5 using 1:2 with lines lw 2 lc rgb '#ff7f0e' title 'MBP-ED'
 set title 'Domain randomisation'
 plot 'aguascalientes.dat' index 2 using 1:3:4 with filledcurves lc rgb '#d62728' notitle, 'aguascalientes.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'CRED', \
-     'aguascalientes.dat' index 4 using 1:3:4 with filledcurves lc rgb '#bcbd22' notitle, 'aguascalientes.dat' index 4 using 1:2 with lines lw 2 lc rgb '#bcbd22' title 'RR-DR', \
+     'aguascalientes.dat' index 7 using 1:3:4 with filledcurves lc rgb '#bcbd22' notitle, 'aguascalientes.dat' index 7 using 1:2 with lines lw 2 lc rgb '#bcbd22' title 'RR-DR', \
+     'aguascalientes.dat' index 4 using 1:3:4 with filledcurves lc rgb '#8c564b' notitle, 'aguascalientes.dat' index 4 using 1:2 with lines lw 2 lc rgb '#8c564b' title 'MBP-DR', \
      'aguascalientes.dat' index 1 using 1:3:4 with filledcurves lc rgb '#17becf' notitle, 'aguascalientes.dat' index 1 using 1:2 with lines lw 2 lc rgb '#17becf' title 'CR-DR'
 unset multiplot
 set terminal svg size 1650,500 dynamic
@@ -36,12 +39,15 @@ set format x '%.0f'
 set style fill transparent solid 0.2 noborder
 set title 'Baselines'
 plot 'aguascalientes.dat' index 2 using 1:3:4 with filledcurves lc rgb '#d62728' notitle, 'aguascalientes.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'CRED', \
-     'aguascalientes.dat' index 3 using 1:3:4 with filledcurves lc rgb '#2ca02c' notitle, 'aguascalientes.dat' index 3 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'RR'
+     'aguascalientes.dat' index 6 using 1:3:4 with filledcurves lc rgb '#2ca02c' notitle, 'aguascalientes.dat' index 6 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'RR', \
+     'aguascalientes.dat' index 3 using 1:3:4 with filledcurves lc rgb '#9467bd' notitle, 'aguascalientes.dat' index 3 using 1:2 with lines lw 2 lc rgb '#9467bd' title 'MBP'
 set title 'Ablations'
 plot 'aguascalientes.dat' index 2 using 1:3:4 with filledcurves lc rgb '#d62728' notitle, 'aguascalientes.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'CRED', \
-     'aguascalientes.dat' index 0 using 1:3:4 with filledcurves lc rgb '#1f77b4' notitle, 'aguascalientes.dat' index 0 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'CR'
+     'aguascalientes.dat' index 0 using 1:3:4 with filledcurves lc rgb '#1f77b4' notitle, 'aguascalientes.dat' index 0 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'CR', \
+     'aguascalientes.dat' index 5 using 1:3:4 with filledcurves lc rgb '#ff7f0e' notitle, 'aguascalientes.dat' index 5 using 1:2 with lines lw 2 lc rgb '#ff7f0e' title 'MBP-ED'
 set title 'Domain randomisation'
 plot 'aguascalientes.dat' index 2 using 1:3:4 with filledcurves lc rgb '#d62728' notitle, 'aguascalientes.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'CRED', \
-     'aguascalientes.dat' index 4 using 1:3:4 with filledcurves lc rgb '#bcbd22' notitle, 'aguascalientes.dat' index 4 using 1:2 with lines lw 2 lc rgb '#bcbd22' title 'RR-DR', \
+     'aguascalientes.dat' index 7 using 1:3:4 with filledcurves lc rgb '#bcbd22' notitle, 'aguascalientes.dat' index 7 using 1:2 with lines lw 2 lc rgb '#bcbd22' title 'RR-DR', \
+     'aguascalientes.dat' index 4 using 1:3:4 with filledcurves lc rgb '#8c564b' notitle, 'aguascalientes.dat' index 4 using 1:2 with lines lw 2 lc rgb '#8c564b' title 'MBP-DR', \
      'aguascalientes.dat' index 1 using 1:3:4 with filledcurves lc rgb '#17becf' notitle, 'aguascalientes.dat' index 1 using 1:2 with lines lw 2 lc rgb '#17becf' title 'CR-DR'
 unset multiplot
