@@ -1,13 +1,15 @@
 # Regenerate the figures from lunar-lander.dat: cd to this directory, gnuplot lunar-lander.gp
 set terminal pngcairo size 1650,500
 set output 'lunar-lander.png'
-set multiplot layout 1,3 title 'Lunar Lander: reward accuracy, mean and 95 % confidence band across users'
+set multiplot layout 1,3 title "Lunar Lander: reward accuracy, mean and 95 % confidence band across 10 users x 1 seed"
 set xlabel 'round'
 set ylabel 'accuracy (Pearson r)'
 set grid
 set xrange [1:10]
 set yrange [*:1]
 set key bottom right
+set xtics 1
+set format x '%.0f'
 set style fill transparent solid 0.2 noborder
 set title 'Baselines'
 plot 'lunar-lander.dat' index 2 using 1:3:4 with filledcurves lc rgb '#d62728' notitle, 'lunar-lander.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'CRED', \
@@ -25,13 +27,15 @@ plot 'lunar-lander.dat' index 2 using 1:3:4 with filledcurves lc rgb '#d62728' n
 unset multiplot
 set terminal svg size 1650,500 dynamic
 set output 'lunar-lander.svg'
-set multiplot layout 1,3 title 'Lunar Lander: reward accuracy, mean and 95 % confidence band across users'
+set multiplot layout 1,3 title "Lunar Lander: reward accuracy, mean and 95 % confidence band across 10 users x 1 seed"
 set xlabel 'round'
 set ylabel 'accuracy (Pearson r)'
 set grid
 set xrange [1:10]
 set yrange [*:1]
 set key bottom right
+set xtics 1
+set format x '%.0f'
 set style fill transparent solid 0.2 noborder
 set title 'Baselines'
 plot 'lunar-lander.dat' index 2 using 1:3:4 with filledcurves lc rgb '#d62728' notitle, 'lunar-lander.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'CRED', \
