@@ -175,7 +175,7 @@ BENCHMARK(BM_PlanAguascalientesBound)->Arg(115)->Arg(125)->Arg(130)->Unit(benchm
 // the 16 are instead the default θ and the w of an MBP session's first round
 // on Aguascalientes (the belief prior's mean: near zero, the length weight
 // slightly positive, so longer routes pay and the search must rule out many
-// near-best ones): the case that made those rounds take 80 s.
+// near-best ones), the hardest completions of MBP's first rounds there.
 void CompletionLoop(benchmark::State& state, const NavigationDomain& domain, bool prior_mean = false) {
   const SimpleRoutePlanner planner(domain.graph(), domain.start_node(), domain.goal_node(), domain.max_length_m());
   SplitMix64 draws(1);  // PlanLoop's draws
