@@ -4,8 +4,9 @@
 # designer (the last line) finishes, then stops every other process cleanly
 # (SIGTERM, and SIGKILL after a grace period).
 #
-#   deploy/launch.sh [--workers W] [--db FILE] [--url URL] [--key-file FILE]
-#                    [--launch FILE] [--logs DIR] [--no-restart] [-- CRED_RUN_ARGS...]
+#   deploy/launch.sh [--workers W] [--db FILE] [--url URL] [--plan-port PORT]
+#                    [--key-file FILE] [--launch FILE] [--logs DIR] [--no-restart]
+#                    [-- CRED_RUN_ARGS...]
 #   deploy/launch.sh --resume [--session ID] [--db FILE] [...]
 #
 # --resume continues an interrupted or aborted session of --db (the newest
@@ -34,6 +35,11 @@
 # removes at the end.
 # --logs DIR sends each service's output to DIR/NAME.log; the designer's
 # progress always goes to the terminal.
+# --plan-port PORT puts plan traffic on ports of its own, on --url's group and
+# options: the designer hears PLAN_RESULTs on PORT and worker I takes its
+# PLAN_REQUESTs on PORT + 1 + I, so each plan datagram wakes only the process
+# it is for (docs/pipeline.md, "Plan traffic"). The recorder then does not
+# store plan messages, and lcm-spy on --url does not show them.
 # The default URL is host-only (ttl=0); a lab network needs --url with ttl=1
 # (docs/deploy.md). Environment: CRED_BUILD_DIR (default build/). udpm needs a
 # multicast route; see docs/pipeline.md ("Multi-process sessions").
@@ -44,6 +50,7 @@ BIN=${CRED_BUILD_DIR:-$repo/build}
 WORKERS=2
 DB=cred-session.db
 URL='udpm://239.255.76.67:7667?ttl=0'
+PLAN_PORT=""
 launch_file=$repo/deploy/one-host.launch
 logs=""
 KEY=""
@@ -58,18 +65,30 @@ while [ $# -gt 0 ]; do
     --workers) WORKERS=${2:?}; shift 2 ;;
     --db) DB=${2:?}; shift 2 ;;
     --url) URL=${2:?}; shift 2 ;;
+    --plan-port) PLAN_PORT=${2:?}; shift 2 ;;
     --launch) launch_file=${2:?}; shift 2 ;;
     --key-file) KEY=${2:?}; shift 2 ;;
     --logs) logs=${2:?}; shift 2 ;;
     --no-restart) supervise=0; shift ;;
     --resume) resume=1; shift ;;
     --session) resume_session=${2:?}; shift 2 ;;
-    -h|--help) sed -n '2,35p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,41p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     --) shift; break ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
 done
 [[ $WORKERS =~ ^[1-9][0-9]*$ ]] || die "--workers must be a positive integer, got '$WORKERS'"
+if [ -n "$PLAN_PORT" ]; then
+  [[ $URL =~ ^(udpm://[^:/?]+):([0-9]+)(.*)$ ]] ||
+    die "--plan-port needs a udpm://GROUP:PORT --url, got '$URL'"
+  plan_head=${BASH_REMATCH[1]} url_port=${BASH_REMATCH[2]} plan_tail=${BASH_REMATCH[3]}
+  [[ $PLAN_PORT =~ ^[1-9][0-9]*$ ]] && [ "$PLAN_PORT" -le $((65535 - WORKERS)) ] ||
+    die "--plan-port must be a port with $WORKERS more after it, got '$PLAN_PORT'"
+  [ "$url_port" -ge "$PLAN_PORT" ] && [ "$url_port" -le $((PLAN_PORT + WORKERS)) ] &&
+    die "--url's port $url_port is among the plan ports $PLAN_PORT..$((PLAN_PORT + WORKERS))"
+fi
+# plan_url PORT: --url with its port replaced by PORT.
+plan_url() { printf '%s:%s%s' "$plan_head" "$1" "$plan_tail"; }
 [ -r "$launch_file" ] || die "cannot read launch file $launch_file"
 [ -x "$BIN/tools/cred" ] || die "no build in $BIN (run deploy/setup.sh, or set CRED_BUILD_DIR)"
 RUN_ARGS=("$@")
@@ -153,6 +172,9 @@ expand() {
       '${DOMAIN_ARGS}') out+=("${DOMAIN_ARGS[@]}") ;;
       '${COLLECTOR_ARGS}') out+=("${COLLECTOR_ARGS[@]}") ;;
       '${RUN_ARGS}') out+=("${RUN_ARGS[@]}") ;;
+      '${PLAN_ARGS}') [ -n "$PLAN_PORT" ] && out+=(--plan-url "$(plan_url "$PLAN_PORT")") ;;
+      '${WORKER_PLAN_ARGS}')
+        [ -n "$PLAN_PORT" ] && out+=(--plan-url "$(plan_url $((PLAN_PORT + 1 + $2)))") ;;
       *) word=${word//'${BIN}'/$BIN}; word=${word//'${URL}'/$URL}; word=${word//'${DB}'/$DB}
          word=${word//'${KEY}'/$KEY}
          word=${word//'${WORKERS}'/$WORKERS}; word=${word//'${I}'/$2}; out+=("$word") ;;

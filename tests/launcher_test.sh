@@ -8,7 +8,10 @@
 #    --resume) and the session completes with every round once;
 # 3. SIGTERM of the launcher (what Ctrl-C does to it in a terminal: a script's
 #    background job cannot take SIGINT) marks the session interrupted;
-# 4. launch.sh --resume continues it to the end.
+# 4. launch.sh --resume continues it to the end;
+# 5. plan traffic on ports of its own (--plan-port): the session of 1 again,
+#    with a worker SIGKILLed mid-session and restarted on its port, asks the
+#    same queries, and its plan messages never reach the session URL.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:?usage: launcher_test.sh BUILD_DIR}
@@ -93,3 +96,38 @@ grep -q 'Resuming session ctrl-c after round' "$dir/four.txt" || fail "the desig
 [ "$(sql "$dir/three.db" "select status from sessions where id = 'ctrl-c'")" = completed ] ||
   fail "the resumed session is not completed"
 echo "launcher_test: launch.sh --resume completed the interrupted session (40 rounds)"
+
+# 5. --plan-port: the same session as 1 (same seed), plan traffic on ports of its own.
+(CRED_BUILD_DIR=$build exec "$repo/deploy/launch.sh" --workers 2 --db "$dir/five.db" \
+  --logs "$dir/logs5" --plan-port 7700 -- --rounds 3 --seed 4 --session-id launcher-test \
+  --quiet >"$dir/five.txt" 2>&1) || { cat "$dir/five.txt" "$dir"/logs5/*.log >&2; fail "launch.sh --plan-port exited non-zero"; }
+grep -q -- '--plan-url udpm://239.255.76.67:7700?ttl=0' "$dir/five.txt" ||
+  fail "the designer was not given --plan-url on port 7700"
+queries="select round, theta, features_a, features_b, answer from rounds
+  where session_id = 'launcher-test' order by round"
+[ "$(sql "$dir/five.db" "$queries")" = "$(sql "$dir/one.db" "$queries")" ] ||
+  fail "with --plan-port the session asked other queries than without"
+[ "$(sql "$dir/one.db" "select count(*) from messages where channel like 'CRED_PLAN_%'")" -gt 0 ] ||
+  fail "without --plan-port the recorder heard no plan traffic"
+[ "$(sql "$dir/five.db" "select count(*) from messages where channel like 'CRED_PLAN_%'")" = 0 ] ||
+  fail "with --plan-port plan traffic reached the session URL"
+# A worker SIGKILLed mid-session comes back on its own port and the session ends.
+launch_ports() {
+  CRED_BUILD_DIR=$build exec "$repo/deploy/launch.sh" --workers 2 --db "$dir/six.db" \
+    --logs "$dir/logs6" --plan-port 7700 -- --rounds 12 --seed 7 --session-id ports --quiet \
+    >"$dir/six.txt" 2>&1
+}
+launch_ports &
+launcher=$!
+wait_rounds "$dir/six.db" ports 3 || fail "the --plan-port session made no progress"
+kill -KILL "$(pid_of worker-0 "$dir/six.txt")" "$(pid_of worker-1 "$dir/six.txt")"
+set +e
+wait "$launcher"
+status=$?
+set -e
+[ "$status" = 0 ] || { cat "$dir/six.txt" >&2; fail "the --plan-port session exited $status"; }
+grep -q 'launch: worker-0 exited (status 137); restarting' "$dir/six.txt" ||
+  fail "worker-0's restart was not logged"
+[ "$(sql "$dir/six.db" "select count(distinct round) || '/' || count(*) from rounds where session_id = 'ports'")" = 12/12 ] ||
+  fail "the --plan-port session does not hold rounds 1..12 once each"
+echo "launcher_test: --plan-port asks the same queries, keeps plan traffic off the session URL, and survives both workers SIGKILLed"

@@ -11,8 +11,11 @@
 #
 #   tools/bench-scaling.sh [--rounds N] [--seed S] [--workers "1 2 4 8 16 32"]
 #                          [--plan-ms "5 20 100"] [--domain-workers "1 2"]
-#                          [--bo-batch Q] [--no-domains] [--out PREFIX]
+#                          [--bo-batch Q] [--plan-port PORT] [--no-domains]
+#                          [--out PREFIX]
 #
+# --plan-port PORT puts plan traffic on ports of its own (deploy/launch.sh
+# --plan-port: each plan datagram wakes only the process it is for).
 # --bo-batch Q runs every session with BO batches of Q environments; without
 # it cred run takes its default for W workers (BoBatchForWorkers, docs/scaling.md).
 #
@@ -29,6 +32,7 @@ plan_ms="5 20 100"
 domain_workers="1 2"
 domains=1
 bo_batch=()
+plan_port=()
 out=$repo/docs/scaling
 die() { echo "bench-scaling: $*" >&2; exit 2; }
 while [ $# -gt 0 ]; do
@@ -41,8 +45,10 @@ while [ $# -gt 0 ]; do
     --no-domains) domains=0; shift ;;
     --bo-batch) [[ ${2:-} =~ ^[1-9][0-9]*$ ]] || die "--bo-batch takes a positive integer"
                 bo_batch=(--bo-batch "$2"); shift 2 ;;
+    --plan-port) [[ ${2:-} =~ ^[1-9][0-9]*$ ]] || die "--plan-port takes a port number"
+                 plan_port=(--plan-port "$2"); shift 2 ;;
     --out) out=${2:?}; shift 2 ;;
-    -h|--help) sed -n '2,21p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,25p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
 done
@@ -68,7 +74,7 @@ trap 'rm -rf "$tmp"' EXIT
 session() {
   local id=$1 w=$2 launch=$3; shift 3
   "$repo/tests/netns_run.sh" env CRED_BUILD_DIR="$bin" "$repo/deploy/launch.sh" \
-    --workers "$w" --launch "$launch" --db "$tmp/$id.db" --logs "$tmp/logs-$id" \
+    --workers "$w" --launch "$launch" --db "$tmp/$id.db" --logs "$tmp/logs-$id" "${plan_port[@]}" \
     -- --quiet --rounds "$rounds" --seed "$seed" "${bo_batch[@]}" "$@" >"$tmp/$id.out" 2>&1 &&
     awk -f "$repo/tools/run-summary.awk" "$tmp/$id.out" >"$tmp/$id.fig"
 }
@@ -104,7 +110,7 @@ measure() {
 
 dat=$tmp/scaling.dat
 {
-  echo "# tools/bench-scaling.sh --rounds $rounds --seed $seed: udpm, one process per service,"
+  echo "# tools/bench-scaling.sh --rounds $rounds --seed $seed ${bo_batch[*]} ${plan_port[*]}: udpm, one process per service,"
   echo "# $(nproc) cores, $(date -u +%Y-%m-%dT%H:%MZ). Rounds per second from the mean round"
   echo "# time; efficiency = (speed-up over W = 1) / W; planning, queueing, messages: the"
   echo "# designer's wait for workers per round (cred run's summary)."

@@ -79,6 +79,7 @@ struct RunFlags {
   std::string resume;          // a session database to continue a session from
   std::string resume_session;  // which of its sessions (default: the newest unfinished)
   bool speculate = false;      // prepare the next query for both answers while one is awaited
+  std::string plan_url;        // udpm: where plan results come (docs/pipeline.md, "Plan traffic")
   int think_ms = 0;            // a simulated user's time per answer (memq; udpm: the collector's)
   WebServer::Options web;      // --user web, in one process
   WebPage::Options page;
@@ -149,6 +150,15 @@ int Run(const RunFlags& flags, TerminationWatch* termination_watch) {
                  "--planner local plans in this process and needs --transport memq");
   CRED_CHECK_ARG(!flags.no_recorder || !in_process,
                  "--no-recorder is for --transport udpm (in one process the recorder is built in)");
+  CRED_CHECK_ARG(flags.plan_url.empty() || !in_process,
+                 "--plan-url is for --transport udpm (in one process plan traffic stays in it)");
+  CRED_CHECK_ARG(flags.plan_url.empty() || flags.plan_url.rfind("udpm://", 0) == 0,
+                 "--plan-url '" << flags.plan_url << "' is not a udpm:// URL");
+  if (!flags.plan_url.empty()) {
+    TransportFlags plan = flags.transport;  // the same rule as --lcm-url: ttl > 0 needs a key
+    plan.url = flags.plan_url;
+    TransportOptionsFromFlags(plan, flags.plan_url);
+  }
   CRED_CHECK_ARG(flags.resume_session.empty() || !flags.resume.empty(),
                  "--session names the session to resume and needs --resume");
   // Resuming: the session's own config, and its rounds so far, from the database.
@@ -240,6 +250,7 @@ int Run(const RunFlags& flags, TerminationWatch* termination_watch) {
   backend_options.domain = domain->name();
   backend_options.fingerprint = fingerprint;
   if (deadline_ms > 0) backend_options.no_worker_timeout_ms = deadline_ms;
+  backend_options.plan_url = flags.plan_url;
   RemotePlanningBackend remote(transport, backend_options);
   LocalPlanningBackend::Options local_options;
   local_options.num_threads = workers;
@@ -550,6 +561,12 @@ int main(int argc, char** argv) {
   cred::AddWebCollectorFlags(*run_cmd, &run.web, &run.page);
   cred::AddTransportFlags(*run_cmd, &run.transport,
                           std::string("default memq:// or ") + cred::kDefaultUdpmUrl);
+  run_cmd->add_option("--plan-url", run.plan_url,
+                      "udpm only: a udpm:// URL (a port of the designer's own) to hear "
+                      "PLAN_RESULTs on, named in every PLAN_REQUEST; requests go to each worker's "
+                      "own --plan-url. Plan traffic then wakes only the processes it is for, "
+                      "and is not seen on --lcm-url (docs/pipeline.md, \"Plan traffic\"). "
+                      "Default: the session URL");
   run_cmd->add_option("--workers", run.workers,
                       "memq: planner workers started in this process (default: one per core); "
                       "udpm: workers to wait for before starting")

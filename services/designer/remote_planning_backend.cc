@@ -16,21 +16,34 @@ RemotePlanningBackend::RemotePlanningBackend(Transport& transport, Options optio
     : transport_(transport),
       options_(std::move(options)),
       stamper_(options_.sender),
+      transports_(transport),
       next_request_id_((ProcessInstance() & 0x7fffffff) << 20) {
   CRED_CHECK_ARG(!options_.domain.empty(), "the backend needs the session's domain name");
   CRED_CHECK_ARG(options_.report_after_ms >= 10,
                  "report_after_ms must be >= 10, got " << options_.report_after_ms);
   CRED_CHECK_ARG(options_.worker_timeout_ms >= 50,
                  "worker_timeout_ms must be >= 50, got " << options_.worker_timeout_ms);
+  CRED_CHECK_ARG(options_.plan_url.empty() || options_.plan_url.rfind("udpm://", 0) == 0,
+                 "plan_url '" << options_.plan_url
+                              << "' is not a udpm:// URL (workers could not reply there)");
   heartbeat_sub_ = transport_.Subscribe<heartbeat_t>(
       channels::kHeartbeat, [this](const heartbeat_t& b, const RawView&) { OnHeartbeat(b); });
   result_sub_ = transport_.Subscribe<plan_result_t>(
       channels::kPlanResult, [this](const plan_result_t& r, const RawView&) { OnResult(r); });
+  // Results on plan_url as well: the requests name it as their reply URL,
+  // and a worker falls back to the session transport when it cannot reach it.
+  results_ = &transports_.For(options_.plan_url);
+  if (results_ != &transport_) {
+    plan_result_sub_ = results_->Subscribe<plan_result_t>(
+        channels::kPlanResult, [this](const plan_result_t& r, const RawView&) { OnResult(r); });
+    results_->Start();
+  }
 }
 
 RemotePlanningBackend::~RemotePlanningBackend() {
   transport_.Unsubscribe(heartbeat_sub_);
   transport_.Unsubscribe(result_sub_);
+  if (results_ != &transport_) results_->Unsubscribe(plan_result_sub_);
 }
 
 void RemotePlanningBackend::BeginRound(const std::string& session_id, int round) {
@@ -57,6 +70,11 @@ void RemotePlanningBackend::OnHeartbeat(const heartbeat_t& beat) {
                                   beat.fingerprint + ", the session's is " + options_.fingerprint;
     return;
   }
+  if (const auto u = unreachable_.find(beat.worker_id);
+      u != unreachable_.end() && u->second.first == beat.plan_url) {
+    mismatched_[beat.worker_id] = u->second.second;
+    return;
+  }
   mismatched_.erase(beat.worker_id);
   const int64_t now = NowUtime();
   if (beat.state == heartbeat_t::STATE_STOPPING) {
@@ -66,6 +84,7 @@ void RemotePlanningBackend::OnHeartbeat(const heartbeat_t& beat) {
   }
   // Receive time, not the sender's clock: hosts' clocks may disagree.
   last_heard_utime_[beat.worker_id] = now;
+  plan_url_[beat.worker_id] = beat.plan_url;
   auto [known, first] = instance_.try_emplace(beat.worker_id, beat.header.instance);
   const bool restarted = !first && known->second != beat.header.instance;
   known->second = beat.header.instance;
@@ -188,10 +207,35 @@ void RemotePlanningBackend::Send(int64_t request_id, Pending& pending) {
   pending.sent_utime = NowUtime();
   pending.absent_beats = 0;
   ++pending.sends;
-  const plan_request_t message =
+  plan_request_t message =
       ToMessage(pending.job, stamper_.Make(session_id_, round_), request_id, pending.worker_id,
                 options_.domain);
-  transport_.Publish(channels::kPlanRequest, message);
+  message.reply_url = options_.plan_url;
+  const std::string& url = plan_url_[pending.worker_id];
+  Transport* to = &transport_;
+  try {
+    to = &transports_.For(url);
+  } catch (const std::exception& e) {
+    // The worker is unreachable: no more work for it; CollectLocked re-assigns.
+    spdlog::error("planner worker '{}' gets no work: its plan URL: {}", pending.worker_id,
+                  e.what());
+    const std::string why = "announces a plan URL that cannot be opened: " + std::string(e.what());
+    mismatched_[pending.worker_id] = why;
+    unreachable_[pending.worker_id] = {url, why};
+    last_heard_utime_.erase(pending.worker_id);
+    return;
+  }
+  to->Publish(channels::kPlanRequest, message);
+}
+
+int RemotePlanningBackend::HearersLocked(const std::vector<std::string>& workers) const {
+  std::map<std::string, int> per_url;
+  int most = 1;
+  for (const std::string& worker : workers) {
+    const auto it = plan_url_.find(worker);
+    most = std::max(most, ++per_url[it == plan_url_.end() ? std::string() : it->second]);
+  }
+  return most;
 }
 
 std::vector<std::string> RemotePlanningBackend::AwaitWorkersLocked(
@@ -218,9 +262,16 @@ double RemotePlanningBackend::ExpectedMsLocked(const PlanJob& job) const {
 void RemotePlanningBackend::DispatchLocked(size_t job, PlanJob piece, const std::string& worker,
                                            std::vector<Part>* parts) {
   const int64_t id = next_request_id_++;
+  // A worker plans its requests one after another: this one's result is due
+  // after those still outstanding there, or a streamed batch's later pieces
+  // would all look lost and go out again.
+  double ahead_ms = 0.0;
+  for (const auto& [other, q] : pending_) {
+    if (!q.done && q.worker_id == worker) ahead_ms += std::max(0.0, ExpectedMsLocked(q.job));
+  }
   Pending& p = pending_[id];
   p.job = std::move(piece);
-  p.expected_ms = std::max(0.0, ExpectedMsLocked(p.job));
+  p.expected_ms = ahead_ms + std::max(0.0, ExpectedMsLocked(p.job));
   p.worker_id = worker;
   parts->push_back({job, id});
   Send(id, p);
@@ -352,7 +403,9 @@ class RemotePlanningBackend::RemoteStream : public PlanStream {
       workers_ = b_.AwaitWorkersLocked(lock);
       const int64_t m = std::max<int64_t>(1, PlanJobSize(job));
       const int64_t w = static_cast<int64_t>(workers_.size());
-      const double deliveries = static_cast<double>(std::min(m, w) * expected_jobs_ * w);
+      // Requests times the workers that hear each (those sharing its URL).
+      const double deliveries =
+          static_cast<double>(std::min(m, w) * expected_jobs_ * b_.HearersLocked(workers_));
       if (b_.ms_per_trajectory_ < 0 ||
           deliveries > b_.options_.stream_deliveries_per_plan_ms * b_.ms_per_trajectory_) {
         collecting_ = true;  // planned together in Finish, as by Run

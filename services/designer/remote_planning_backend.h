@@ -6,8 +6,8 @@
 // request id.
 //
 // Loss and restarts (docs/protocol.md): a request whose result has not come
-// within resend_after (a few times its expected planning time plus a round
-// trip, doubling with each re-send) is sent again; so is one that two
+// within resend_after (a few times the planning expected before it, its
+// own and its worker's queue, plus a round trip, doubling with each re-send) is sent again; so is one that two
 // heartbeats of its worker, heard after it was sent, do not list (lost on the
 // way there or back). The worker ignores a re-send of what it is planning and
 // repeats a result it still has, so re-sending early costs a message. A
@@ -29,6 +29,7 @@
 #include "services/wire/message_validator.h"
 #include "services/wire/messages.h"
 #include "services/wire/transport.h"
+#include "services/wire/transport_pool.h"
 
 namespace cred {
 
@@ -38,6 +39,11 @@ class RemotePlanningBackend : public PlanningBackend {
     std::string domain;  // only workers announcing this domain get work
     // Only workers announcing this DomainFingerprint get work; "" takes any.
     std::string fingerprint;
+    // A udpm:// URL to hear PLAN_RESULTs on, named in every request as its
+    // reply URL (docs/pipeline.md, "Plan traffic"); results on the session
+    // transport are heard too. "": the session transport only. Requests go
+    // to each worker's announced plan_url (its heartbeat), or the session's.
+    std::string plan_url;
     // A worker whose last heartbeat is older than this is considered gone
     // and its outstanding requests go to another worker.
     int worker_timeout_ms = 1000;
@@ -53,13 +59,14 @@ class RemotePlanningBackend : public PlanningBackend {
     // trajectory pieces to as many workers, only while its requests times the
     // workers that hear each of them stay within this many per millisecond
     // of the workers' measured time per trajectory; otherwise it is run
-    // whole, as by Run. udpm delivers every request to every process on the
-    // group: on a few cores that work, moved onto the designer's critical
-    // path, costs more than the overlap gains unless the plans are long
-    // (docs/scaling.md).
+    // whole, as by Run. udpm delivers every request to every process on its
+    // group and port: workers sharing one hear each other's requests, and on
+    // a few cores that work, moved onto the designer's critical path, costs
+    // more than the overlap gains unless the plans are long (docs/scaling.md).
     double stream_deliveries_per_plan_ms = 80.0;
-    // A result not heard this long after its request, beyond the request's
-    // expected planning time × 4, makes the request go out again.
+    // A result not heard this long after its request, beyond 4 × the
+    // planning expected before it (its own and that of the requests ahead of
+    // it at its worker), makes the request go out again.
     int resend_after_ms = 15;
     // With no usable worker, warn after this long (and as often), naming
     // the workers heard that cannot take the work.
@@ -114,7 +121,9 @@ class RemotePlanningBackend : public PlanningBackend {
     std::string worker_id;
     int64_t sent_utime = 0;
     int sends = 0;          // times sent to its current worker
-    double expected_ms = 0; // planning time expected from the workers' average
+    // Its planning, and that of the requests ahead of it at its worker, from
+    // the workers' average time per trajectory.
+    double expected_ms = 0;
     int absent_beats = 0;  // heartbeats of its worker, heard after sending, not listing it
     bool done = false;
     double plan_ms = 0.0;  // the worker's own planning time
@@ -133,6 +142,8 @@ class RemotePlanningBackend : public PlanningBackend {
   std::vector<std::string> LiveWorkersLocked() const;
   std::string NoWorkerReasonLocked(int waited_ms) const;
   void Send(int64_t request_id, Pending& pending);
+  // The most of `workers` that share one plan URL: how many hear a request.
+  int HearersLocked(const std::vector<std::string>& workers) const;
   // The live workers, once there is one (waiting and warning as Run does).
   std::vector<std::string> AwaitWorkersLocked(std::unique_lock<std::mutex>& lock);
   // From the workers' average time per trajectory; < 0 before any result.
@@ -150,11 +161,16 @@ class RemotePlanningBackend : public PlanningBackend {
   Transport& transport_;
   Options options_;
   HeaderStamper stamper_;
+  TransportPool transports_;  // the session's, plan_url's and the workers' plan URLs'
+  Transport* results_ = nullptr;  // plan_url's transport (the session's when "")
   mutable std::mutex mutex_;
   mutable std::condition_variable cv_;
   std::map<std::string, int64_t> last_heard_utime_;  // worker id → heartbeat time
   std::map<std::string, int64_t> instance_;          // worker id → its process instance
   std::map<std::string, std::string> mismatched_;    // worker id → why it gets no work
+  std::map<std::string, std::string> plan_url_;      // worker id → where its requests go
+  // worker id → (plan URL, why): URLs that could not be opened, until it announces another.
+  std::map<std::string, std::pair<std::string, std::string>> unreachable_;
   std::map<int64_t, Pending> pending_;               // request id → request
   int64_t next_request_id_;  // starts at a random value: ids differ across designer restarts
   std::string session_id_;
@@ -164,6 +180,7 @@ class RemotePlanningBackend : public PlanningBackend {
   MessageValidator validator_;  // sizes and finite values of results
   SubscriptionId heartbeat_sub_ = 0;
   SubscriptionId result_sub_ = 0;
+  SubscriptionId plan_result_sub_ = 0;
 };
 
 }  // namespace cred

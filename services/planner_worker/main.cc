@@ -19,6 +19,11 @@ int main(int argc, char** argv) {
   cred::AddTransportFlags(app, &transport_flags, std::string("default ") + cred::kDefaultUdpmUrl);
   app.add_option("--worker-id", options.worker_id, "This worker's id (unique in the session)")
       ->capture_default_str();
+  app.add_option("--plan-url", options.plan_url,
+                 "A udpm:// URL (a group and port of this worker's own) to take PLAN_REQUESTs on, "
+                 "announced in the heartbeats so the designer sends them there; only this worker "
+                 "then wakes for them (docs/pipeline.md, \"Plan traffic\"). Default: the session "
+                 "URL");
   app.add_option("--heartbeat-ms", options.heartbeat_period_ms, "Heartbeat period")
       ->capture_default_str()
       ->check(CLI::Range(10, 60000));
@@ -30,6 +35,11 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 600000.0));
   CLI11_PARSE(app, argc, argv);
   return cred::RunService("cred-planner-worker", [&](cred::Transport& transport) {
+    if (!options.plan_url.empty()) {
+      cred::TransportFlags plan = transport_flags;  // as --lcm-url: ttl > 0 needs a key
+      plan.url = options.plan_url;
+      cred::TransportOptionsFromFlags(plan, options.plan_url);
+    }
     const auto domain = cred::MakeDomain(cred::DomainConfigFromFlags(domain_flags));
     cred::PlannerWorker worker(transport, *domain, options);
     spdlog::info("cred-planner-worker '{}': planning {} on {}", options.worker_id, domain->name(),

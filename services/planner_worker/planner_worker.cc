@@ -17,7 +17,8 @@ PlannerWorker::PlannerWorker(Transport& transport, const Domain& domain, Options
     : transport_(transport),
       domain_(domain),
       options_(std::move(options)),
-      stamper_(options_.worker_id) {
+      stamper_(options_.worker_id),
+      transports_(transport) {
   CRED_CHECK_ARG(!options_.worker_id.empty(), "worker_id must not be empty");
   CRED_CHECK_ARG(options_.heartbeat_period_ms >= 10,
                  "heartbeat_period_ms must be >= 10, got " << options_.heartbeat_period_ms);
@@ -25,13 +26,19 @@ PlannerWorker::PlannerWorker(Transport& transport, const Domain& domain, Options
                  "result_cache_size must be >= 1, got " << options_.result_cache_size);
   CRED_CHECK_ARG(std::isfinite(options_.sleep_plan_ms) && options_.sleep_plan_ms >= 0,
                  "sleep_plan_ms must be a finite number >= 0, got " << options_.sleep_plan_ms);
+  CRED_CHECK_ARG(options_.plan_url.empty() || options_.plan_url.rfind("udpm://", 0) == 0,
+                 "plan_url '" << options_.plan_url
+                              << "' is not a udpm:// URL (other processes could not reach it)");
   if (options_.fingerprint.empty()) options_.fingerprint = DomainFingerprint(domain_);
   validator_.set_feature_dim(domain_.feature_dim());
   validator_.set_theta_dim(domain_.parameter_space().dim());
   queue_ = std::make_unique<WorkQueue>(options_.worker_id);
-  subscription_ = transport_.Subscribe<plan_request_t>(
+  // Throws TransportError naming the URL when it cannot be opened.
+  requests_ = &transports_.For(options_.plan_url);
+  subscription_ = requests_->Subscribe<plan_request_t>(
       channels::kPlanRequest,
       [this](const plan_request_t& request, const RawView&) { OnRequest(request); });
+  if (requests_ != &transport_) requests_->Start();
   start_subscription_ = transport_.Subscribe<session_start_t>(
       channels::kSessionStart,
       [this](const session_start_t& start, const RawView&) { OnSessionStart(start); });
@@ -42,6 +49,7 @@ PlannerWorker::PlannerWorker(Transport& transport, const Domain& domain, Options
   beat.worker_id = options_.worker_id;
   beat.domain = domain_.name();
   beat.fingerprint = options_.fingerprint;
+  beat.plan_url = options_.plan_url;
   heartbeat_ = std::make_unique<Heartbeater>(transport_, beat, [this](heartbeat_t& b) {
     std::lock_guard<std::mutex> lock(mutex_);
     b.state = pending_.empty() ? heartbeat_t::STATE_IDLE : heartbeat_t::STATE_BUSY;
@@ -55,7 +63,7 @@ PlannerWorker::PlannerWorker(Transport& transport, const Domain& domain, Options
 
 PlannerWorker::~PlannerWorker() {
   transport_.Unsubscribe(start_subscription_);
-  transport_.Unsubscribe(subscription_);
+  requests_->Unsubscribe(subscription_);
   queue_.reset();
   heartbeat_.reset();  // its last beat says STOPPING
 }
@@ -91,7 +99,7 @@ void PlannerWorker::OnRequest(const plan_request_t& request) {
     plan_result_t again = done->second;
     again.header = stamper_.Make(request.header.session_id, request.header.round);
     ++results_repeated_;
-    transport_.Publish(channels::kPlanResult, again);
+    Reply(request.reply_url, again);
     return;
   }
   pending_.insert(key);
@@ -150,7 +158,24 @@ void PlannerWorker::Execute(const plan_request_t& request,
       result_order_.pop_front();
     }
   }
-  transport_.Publish(channels::kPlanResult, result);
+  Reply(request.reply_url, result);
+}
+
+void PlannerWorker::Reply(const std::string& reply_url, const plan_result_t& result) {
+  // The designer hears results on the session transport as well, so a reply
+  // URL that is not udpm:// or cannot be opened falls back to it.
+  Transport* to = &transport_;
+  if (!reply_url.empty() && reply_url.rfind("udpm://", 0) == 0) {
+    try {
+      to = &transports_.For(reply_url);
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (bad_reply_urls_.size() < 16 && bad_reply_urls_.insert(reply_url).second) {
+        spdlog::warn("{}: replying on the session transport: {}", options_.worker_id, e.what());
+      }
+    }
+  }
+  to->Publish(channels::kPlanResult, result);
 }
 
 }  // namespace cred

@@ -1,7 +1,8 @@
 #pragma once
 // Planner worker: stateless, any number, on any host. Executes the
 // PLAN_REQUESTs addressed to its worker id (common/plan_job.h) and publishes
-// PLAN_RESULTs; announces itself with HEARTBEATs so the designer knows it is
+// PLAN_RESULTs where each request's reply_url says (the session transport
+// when it names none); announces itself with HEARTBEATs so the designer knows it is
 // alive, for which domain (and its fingerprint), and which requests it holds.
 //
 // A session whose SESSION_START announces another domain fingerprint (another
@@ -28,6 +29,7 @@
 #include "services/wire/message_validator.h"
 #include "services/wire/messages.h"
 #include "services/wire/transport.h"
+#include "services/wire/transport_pool.h"
 #include "services/wire/work_queue.h"
 
 namespace cred {
@@ -41,6 +43,11 @@ class PlannerWorker {
     int heartbeat_period_ms = 200;
     // DomainFingerprint of the domain; computed from it when empty.
     std::string fingerprint;
+    // A udpm:// URL to take PLAN_REQUESTs on instead of the session transport
+    // (docs/pipeline.md, "Plan traffic"), announced in the heartbeats so the
+    // designer sends them there; "": the session transport. A group and port
+    // of its own spares every other process the wake-up for each request.
+    std::string plan_url;
     // Results kept to answer a re-sent request at once.
     int result_cache_size = 64;
     // Benchmarking only (tools/bench-scaling.sh): > 0 makes each trajectory
@@ -69,11 +76,15 @@ class PlannerWorker {
   void OnSessionStart(const session_start_t& start);
   // received: when OnRequest took it, so the result can report its queueing.
   void Execute(const plan_request_t& request, std::chrono::steady_clock::time_point received);
+  // Publishes a result on reply_url (the session transport for "").
+  void Reply(const std::string& reply_url, const plan_result_t& result);
 
   Transport& transport_;
   const Domain& domain_;
   Options options_;
   HeaderStamper stamper_;
+  TransportPool transports_;       // the session's, plan_url's and the reply URLs'
+  Transport* requests_ = nullptr;  // where PLAN_REQUESTs come from
   std::atomic<int64_t> requests_handled_{0};
   std::atomic<int64_t> requests_rejected_{0};
   std::atomic<int64_t> results_repeated_{0};
@@ -83,6 +94,7 @@ class PlannerWorker {
   std::map<RequestKey, plan_result_t> results_;  // recent results
   std::deque<RequestKey> result_order_;          // oldest first
   std::map<std::string, std::string> refused_;   // session → why (fingerprint mismatch)
+  std::set<std::string> bad_reply_urls_;         // reply URLs that could not be opened (logged)
   SubscriptionId subscription_ = 0;
   SubscriptionId start_subscription_ = 0;
   std::unique_ptr<WorkQueue> queue_;

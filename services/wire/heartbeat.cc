@@ -37,6 +37,7 @@ void Heartbeater::Beat(int8_t state_override) {
   beat.worker_id = options_.worker_id;
   beat.domain = options_.domain;
   beat.fingerprint = options_.fingerprint;
+  beat.plan_url = options_.plan_url;
   beat.state = heartbeat_t::STATE_IDLE;
   try {
     if (fill_) fill_(beat);

@@ -24,6 +24,7 @@ class Heartbeater {
     std::string worker_id;    // planner workers only
     std::string domain;       // planner workers only
     std::string fingerprint;  // planner workers only
+    std::string plan_url;     // planner workers only: where they take requests ("": here)
 
     // A service other than a planner worker.
     static Options Service(std::string role, std::string sender, int period_ms) {

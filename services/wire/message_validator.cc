@@ -155,6 +155,14 @@ void CheckText(const std::string& text, const char* what, const Context& c, Reas
             c.limits.max_text_bytes);
 }
 
+// Where plan traffic may be sent (docs/pipeline.md, "Plan traffic"): "" (the
+// message's own transport) or a udpm:// URL of sane length.
+void CheckPlanUrl(const std::string& url, const char* what, Reason& r) {
+  r.Require(url.empty() || (url.rfind("udpm://", 0) == 0 && url.size() <= 256 &&
+                            url.find_first_of(" \t\r\n") == std::string::npos),
+            what, ": '", url.substr(0, 64), "' is neither empty nor a udpm:// URL of at most 256 bytes");
+}
+
 std::string CheckTrajectory(const trajectory_t& t, const Context& c) {
   Reason r;
   r.Merge("", CheckShape(t));
@@ -246,6 +254,7 @@ std::string MessageValidator::Check(const plan_request_t& m) const {
   r.Require(m.request_id >= 0, "negative request_id ", m.request_id)
       .Require(!m.worker_id.empty(), "empty worker_id")
       .Require(!m.domain.empty(), "empty domain");
+  CheckPlanUrl(m.reply_url, "reply_url", r);
   CheckTheta(m.theta_dim, m.theta, c, r);
   switch (m.kind) {
     case plan_request_t::KIND_OPTIMAL:
@@ -345,6 +354,7 @@ std::string MessageValidator::Check(const heartbeat_t& m) const {
   for (const std::string* text : {&m.role, &m.worker_id, &m.domain, &m.fingerprint}) {
     r.Require(text->size() <= 256, "heartbeat text field longer than 256 bytes");
   }
+  CheckPlanUrl(m.plan_url, "plan_url", r);
   return r.text();
 }
 

@@ -157,6 +157,11 @@ TEST(MessageValidatorTest, AcceptsWellFormedMessages) {
   beat.domain = "navigation";
   beat.state = heartbeat_t::STATE_BUSY;
   EXPECT_EQ(v.Check(beat), "");
+  beat.plan_url = "udpm://239.255.76.67:7669?ttl=0";
+  EXPECT_EQ(v.Check(beat), "");
+  beat.plan_url = "memq://";  // another process could never hear it
+  ExpectRejected(v.Check(beat), "plan_url");
+  beat.plan_url = "";
 
   session_end_t end{};
   end.header = Header(0);  // session-level: not stale
@@ -227,6 +232,15 @@ TEST(MessageValidatorTest, RejectsWrongDimensionsAndNonFiniteValues) {
   request.theta_dim = 3;
   request.theta = {0, 0, 0};
   ExpectRejected(v.Check(request), "theta: dimension 3");
+  request = Request();
+  request.reply_url = "udpm://239.255.76.67:7668?ttl=0";
+  EXPECT_EQ(v.Check(request), "");
+  for (const char* bad : {"memq://", "file:///tmp/x", "udpm://239.255.76.67:7668 ttl=0"}) {
+    request.reply_url = bad;
+    ExpectRejected(v.Check(request), "reply_url");
+  }
+  request.reply_url = "udpm://" + std::string(250, '9');
+  ExpectRejected(v.Check(request), "reply_url");
 
   plan_result_t result = Result();
   result.queue_ms = 4.0;

@@ -124,6 +124,12 @@ LcmTransport::LcmTransport(Options options) : options_(std::move(options)) {
   }
 }
 
+std::unique_ptr<Transport> LcmTransport::OpenSibling(const std::string& url) const {
+  Options options = options_;
+  options.url = url;
+  return std::make_unique<LcmTransport>(std::move(options));
+}
+
 LcmTransport::~LcmTransport() {
   Stop();
   // lcm_destroy frees LCM's subscriptions; only then may the entries go.

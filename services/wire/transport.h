@@ -90,6 +90,11 @@ class Transport {
 
   virtual std::string url() const = 0;
 
+  // A new transport on another URL with this one's settings (session key,
+  // dispatch poll), not started: what plan traffic on groups of its own uses
+  // (TransportPool). Throws TransportError when url cannot be opened.
+  virtual std::unique_ptr<Transport> OpenSibling(const std::string& url) const = 0;
+
   // Sends size bytes on channel. Throws InvalidArgument for an empty or too
   // long channel name, TransportError when the provider fails to send.
   void Publish(const std::string& channel, const void* data, size_t size);
@@ -171,6 +176,7 @@ class LcmTransport final : public Transport {
   ~LcmTransport() override;
 
   std::string url() const override { return options_.url; }
+  std::unique_ptr<Transport> OpenSibling(const std::string& url) const override;
   void Unsubscribe(SubscriptionId id) override;
   int queue_capacity(SubscriptionId id) const override;
   bool HandleOnce(int timeout_ms) override;
