@@ -296,3 +296,14 @@ bool LunarLanderSimulator::leg_contact(int leg) const {
 }
 
 }  // namespace cred
+
+// Box2D 2.4 times the phases of every step with b2Timer (a gettimeofday at
+// each call) only to fill b2World::GetProfile(), which nothing here reads; perf
+// put about a fifth of a landing plan's time in those timers
+// (docs/benchmarks.md). libbox2d calls b2Timer through its PLT, so these
+// definitions, in the executable, take the place of the library's own for
+// every world (the dynamic linker binds to the executable's symbols first):
+// the physics is untouched, the profile reads 0.
+b2Timer::b2Timer() : m_start_sec(0), m_start_usec(0) {}
+void b2Timer::Reset() {}
+float b2Timer::GetMilliseconds() const { return 0.0f; }

@@ -1,5 +1,6 @@
 #include "domains/lunar_lander/lander_simulator.h"
 
+#include <box2d/box2d.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -32,6 +33,33 @@ TEST(LanderTerrain, HasAFlatHelipadInTheMiddleAtAQuarterHeight) {
     }
   }
   EXPECT_NE(MakeLanderTerrain(0).y[0], MakeLanderTerrain(1).y[0]);
+}
+
+// libbox2d's own step timers are replaced by the no-op ones of
+// lander_simulator.cc (a fifth of a plan's time): a world of 300 colliding
+// boxes, whose steps Box2D's gettimeofday timers would measure at well over a
+// microsecond, reports a profile of zero.
+TEST(LunarLanderSimulator, Box2DStepTimersAreSwitchedOff) {
+  b2World world(b2Vec2(0.0f, -10.0f));
+  b2BodyDef ground_def;
+  b2Body* ground = world.CreateBody(&ground_def);
+  b2PolygonShape floor;
+  floor.SetAsBox(50.0f, 1.0f);
+  ground->CreateFixture(&floor, 0.0f);
+  b2PolygonShape box;
+  box.SetAsBox(0.5f, 0.5f);
+  for (int i = 0; i < 300; ++i) {
+    b2BodyDef def;
+    def.type = b2_dynamicBody;
+    def.position.Set(static_cast<float>(i % 20) - 10.0f, 2.0f + static_cast<float>(i / 20));
+    world.CreateBody(&def)->CreateFixture(&box, 1.0f);
+  }
+  float measured_ms = 0.0f;
+  for (int step = 0; step < 60; ++step) {
+    world.Step(1.0f / 50.0f, 8, 3);
+    measured_ms += world.GetProfile().step + world.GetProfile().solve;
+  }
+  EXPECT_EQ(measured_ms, 0.0f) << "libbox2d's own b2Timer is timing the steps again";
 }
 
 TEST(LunarLanderSimulator, FreeFallAcceleratesAtGravity) {

@@ -61,7 +61,8 @@ void BM_Plan(benchmark::State& state) {
   }
   state.counters["landed"] = static_cast<double>(landed) / std::max<size_t>(i, 1);
 }
-BENCHMARK(BM_Plan)->Unit(benchmark::kMillisecond);
+// A multiple of the 16 cases, so every run averages the same plans.
+BENCHMARK(BM_Plan)->Iterations(32)->Unit(benchmark::kMillisecond);
 
 // The same 16 cases through the planner alone, counting its work: search
 // rollouts and steps (cheap solver) and full-fidelity replays with their steps.
@@ -88,7 +89,7 @@ void BM_PlannerWork(benchmark::State& state) {
   state.counters["replays"] = replays / n;
   state.counters["plan_steps"] = replay_steps / n;
 }
-BENCHMARK(BM_PlannerWork)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlannerWork)->Iterations(32)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace cred
