@@ -21,7 +21,7 @@ do for [format in 'png svg'] {
   if (format eq 'png') { set terminal pngcairo size 1300,520 font ',11' }
   else { set terminal svg size 1300,520 dynamic font ',11' }
   set output 'scaling.'.format
-  set multiplot layout 1,2 title "Pipeline scaling: CRED navigation over udpm, plans of a fixed wall time (no CPU), 2 cores"
+  set multiplot layout 1,2 title "Pipeline scaling: CRED navigation over udpm (plan traffic on ports of its own), plans of a fixed wall time (no CPU), 2 cores"
   set logscale x 2
   set xrange [0.8:40]
   set xtics (1, 2, 4, 8, 16, 32)

@@ -11,11 +11,13 @@
 #
 #   tools/bench-scaling.sh [--rounds N] [--seed S] [--workers "1 2 4 8 16 32"]
 #                          [--plan-ms "5 20 100"] [--domain-workers "1 2"]
-#                          [--bo-batch Q] [--plan-port PORT] [--no-domains]
+#                          [--bo-batch Q] [--plan-port PORT|none] [--no-domains]
 #                          [--out PREFIX]
 #
-# --plan-port PORT puts plan traffic on ports of its own (deploy/launch.sh
-# --plan-port: each plan datagram wakes only the process it is for).
+# Plan traffic goes on ports of its own from PORT (default 7700; deploy/launch.sh
+# --plan-port: each plan datagram wakes only the process it is for);
+# --plan-port none keeps it on the session URL with everything else.
+#
 # --bo-batch Q runs every session with BO batches of Q environments; without
 # it cred run takes its default for W workers (BoBatchForWorkers, docs/scaling.md).
 #
@@ -32,7 +34,7 @@ plan_ms="5 20 100"
 domain_workers="1 2"
 domains=1
 bo_batch=()
-plan_port=()
+plan_port=(--plan-port 7700)
 out=$repo/docs/scaling
 die() { echo "bench-scaling: $*" >&2; exit 2; }
 while [ $# -gt 0 ]; do
@@ -45,10 +47,14 @@ while [ $# -gt 0 ]; do
     --no-domains) domains=0; shift ;;
     --bo-batch) [[ ${2:-} =~ ^[1-9][0-9]*$ ]] || die "--bo-batch takes a positive integer"
                 bo_batch=(--bo-batch "$2"); shift 2 ;;
-    --plan-port) [[ ${2:-} =~ ^[1-9][0-9]*$ ]] || die "--plan-port takes a port number"
-                 plan_port=(--plan-port "$2"); shift 2 ;;
+    --plan-port) case ${2:-} in
+                   none) plan_port=() ;;
+                   *) [[ ${2:-} =~ ^[1-9][0-9]*$ ]] || die "--plan-port takes a port number or none"
+                      plan_port=(--plan-port "$2") ;;
+                 esac
+                 shift 2 ;;
     --out) out=${2:?}; shift 2 ;;
-    -h|--help) sed -n '2,25p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,26p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
 done
