@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <thread>
 #include <vector>
 
 #include "common/check.h"
@@ -176,13 +177,34 @@ Eigen::VectorXd BayesianOptimizer::GuidedSuggest(double* believed) {
   gp_options.seed = rng_();
   gp_options.num_threads = options_.num_threads;
   GaussianProcess gp(gp_options);
+  // The acquisition's random candidates do not depend on the fit: drawn
+  // meanwhile on another thread, from a copy of the generator that replaces
+  // it once the fit has succeeded (a failed fit's fallback draws from where
+  // the generator was, as if no candidates had been drawn).
+  std::mt19937_64 drawn = rng_;
+  Eigen::MatrixXd candidates;
+  std::thread draw;
+  if (ResolveThreads(options_.num_threads) > 1) {
+    draw = std::thread([&] { candidates = DrawCandidates(&drawn); });
+  } else {
+    candidates = DrawCandidates(&drawn);
+  }
+  const auto join = [&] {
+    if (draw.joinable()) draw.join();
+  };
   try {
     summary_.last_fit = gp.Fit(X_unit, y);
   } catch (const NotPositiveDefiniteError& e) {
+    join();
     return Fallback(std::string("GP fit failed: ") + e.what());
+  } catch (...) {
+    join();
+    throw;
   }
+  join();
+  rng_ = drawn;
 
-  const Eigen::VectorXd unit = MaximizeAcquisition(gp);
+  const Eigen::VectorXd unit = MaximizeAcquisition(gp, candidates);
   const Eigen::VectorXd theta = ToTheta(unit);
   if (IsRegistered(theta)) {
     return Fallback("the acquisition maximiser is an already registered θ");
@@ -192,15 +214,20 @@ Eigen::VectorXd BayesianOptimizer::GuidedSuggest(double* believed) {
   return theta;
 }
 
-Eigen::VectorXd BayesianOptimizer::MaximizeAcquisition(
-    const GaussianProcess& gp) {
+Eigen::MatrixXd BayesianOptimizer::DrawCandidates(std::mt19937_64* rng) const {
   const int d = dimension();
   const int m = options_.n_random_candidates;
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   Eigen::MatrixXd candidates(m, d);
   for (int i = 0; i < m; ++i) {
-    for (int j = 0; j < d; ++j) candidates(i, j) = uniform(rng_);
+    for (int j = 0; j < d; ++j) candidates(i, j) = uniform(*rng);
   }
+  return candidates;
+}
+
+Eigen::VectorXd BayesianOptimizer::MaximizeAcquisition(const GaussianProcess& gp,
+                                                       const Eigen::MatrixXd& candidates) {
+  const int m = static_cast<int>(candidates.rows());
   const GaussianProcess::Prediction p = gp.Predict(candidates);
   const Eigen::VectorXd ucb = p.mean + options_.kappa * p.std;
 

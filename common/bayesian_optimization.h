@@ -118,7 +118,10 @@ class BayesianOptimizer {
   Eigen::VectorXd ToTheta(const Eigen::VectorXd& unit) const;
   bool IsRegistered(const Eigen::VectorXd& theta) const;
   // Maximiser of the acquisition over the unit cube for a conditioned GP.
-  Eigen::VectorXd MaximizeAcquisition(const GaussianProcess& gp);
+  // n_random_candidates uniform points of the unit cube, drawn from *rng.
+  Eigen::MatrixXd DrawCandidates(std::mt19937_64* rng) const;
+  Eigen::VectorXd MaximizeAcquisition(const GaussianProcess& gp,
+                                      const Eigen::MatrixXd& candidates);
   Eigen::VectorXd Fallback(const std::string& reason);
   // A guided suggestion; *believed, when given, is set to the fitted GP's
   // mean at it (the value the kriging believer assumes).

@@ -137,7 +137,8 @@ void BM_BayesianOptimizationSuggest(benchmark::State& state) {
   state.counters["gp_iterations"] = bo.summary().last_fit.iterations;
   state.counters["fallbacks"] = bo.summary().fallback_suggestions;
 }
-BENCHMARK(BM_BayesianOptimizationSuggest)->Arg(30)->Unit(benchmark::kMillisecond);
+// A fixed count: each Suggest advances the generator, so every run times the same 200.
+BENCHMARK(BM_BayesianOptimizationSuggest)->Arg(30)->Iterations(200)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace cred
