@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <memory>
 #include <thread>
@@ -247,6 +248,55 @@ TEST(PipelineTest, StreamedBatchBoAsksWhatInProcessPlanningAsks) {
       EXPECT_LT(stats.requests_sent, 2 * 16 * 3);
     }
   }
+}
+
+// A worker whose heartbeat names a plan URL the designer cannot open (a typo
+// in a deployment) gets no work: its share goes to the workers that can be
+// reached, every plan comes back, and the worker is named with why.
+TEST(PipelineTest, AWorkerWhosePlanUrlCannotBeOpenedGetsNoWork) {
+  const testing::TempDir dir("cred_pipeline_test");
+  Pipeline p(dir.File("unreachable.db"), 1);
+  RemotePlanningBackend::Options b;
+  b.domain = p.domain->name();
+  b.min_part_ms = 0;  // split even navigation's microsecond plans: the ghost gets a share
+  b.worker_timeout_ms = 5000;
+  RemotePlanningBackend backend(p.transport, b);
+  std::atomic<bool> beating{true};
+  std::thread ghost([&] {
+    HeaderStamper stamper("ghost");
+    while (beating) {
+      heartbeat_t beat{};
+      beat.header = stamper.Make("", 0);
+      beat.role = kPlannerWorkerRole;
+      beat.worker_id = "ghost";
+      beat.domain = p.domain->name();
+      beat.plan_url = "udpm://300.1.2.3:7701?ttl=0";  // not an IPv4 address: LCM cannot open it
+      beat.state = heartbeat_t::STATE_IDLE;
+      p.transport.Publish(channels::kHeartbeat, beat);
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  });
+  const bool both_live = backend.WaitForWorkers(2, 10000);
+  backend.BeginRound("unreachable", 1);
+  const ParameterSpace& space = p.domain->parameter_space();
+  std::vector<PlanJob> jobs(4);
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    jobs[j].theta = space.lower + (space.upper - space.lower) * (0.2 + 0.2 * static_cast<double>(j));
+    jobs[j].weights = Eigen::MatrixXd::Random(2, p.domain->feature_dim());
+  }
+  std::vector<std::vector<Trajectory>> results;
+  EXPECT_NO_THROW(results = backend.Run(jobs));
+  beating = false;
+  ghost.join();
+  ASSERT_TRUE(both_live);
+  ASSERT_EQ(results.size(), jobs.size());
+  for (const std::vector<Trajectory>& r : results) EXPECT_EQ(r.size(), 2u);
+  const std::vector<std::string> mismatched = backend.MismatchedWorkers();
+  ASSERT_EQ(mismatched.size(), 1u);
+  EXPECT_EQ(mismatched[0].rfind("ghost ", 0), 0u) << mismatched[0];
+  EXPECT_NE(mismatched[0].find("cannot be opened"), std::string::npos) << mismatched[0];
+  EXPECT_EQ(backend.LiveWorkers(), std::vector<std::string>{"worker-0"});
+  EXPECT_GE(backend.stats().reassigned, 1);
 }
 
 // A recorded session replayed onto a fresh bus is recorded again, round for

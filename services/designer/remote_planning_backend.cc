@@ -217,11 +217,14 @@ void RemotePlanningBackend::Send(int64_t request_id, Pending& pending) {
     to = &transports_.For(url);
   } catch (const std::exception& e) {
     // The worker is unreachable: no more work for it; CollectLocked re-assigns.
-    spdlog::error("planner worker '{}' gets no work: its plan URL: {}", pending.worker_id,
-                  e.what());
     const std::string why = "announces a plan URL that cannot be opened: " + std::string(e.what());
+    std::pair<std::string, std::string>& known = unreachable_[pending.worker_id];
+    if (known.first != url || known.second.empty()) {  // logged once per worker and URL
+      spdlog::error("planner worker '{}' gets no work: its plan URL: {}", pending.worker_id,
+                    e.what());
+    }
     mismatched_[pending.worker_id] = why;
-    unreachable_[pending.worker_id] = {url, why};
+    known = {url, why};
     last_heard_utime_.erase(pending.worker_id);
     return;
   }
