@@ -25,6 +25,14 @@ launch() {  # DB OUT LOGS -- RUN_ARGS...: the launcher itself (exec), so it can 
     -- "$@" >"$out" 2>&1
 }
 pid_of() { sed -n "s/^launch: started $1 *pid \\([0-9]*\\)$/\\1/p" "$2" | tail -1; }
+wait_launch() {  # PID OUT WHAT: waits for a launcher in the background; fails unless it exits 0
+  local status
+  set +e
+  wait "$1"
+  status=$?
+  set -e
+  [ "$status" = 0 ] || { cat "$2" >&2; fail "$3 exited $status"; }
+}
 wait_rounds() {  # DB SESSION N: until N rounds are stored (30 s at most)
   for _ in $(seq 300); do
     [ "$(sql "$1" "select count(*) from rounds where session_id = '$2'")" -ge "$3" ] 2>/dev/null &&
@@ -56,11 +64,7 @@ wait_rounds "$dir/two.db" supervised 2 || fail "the supervised session made no p
 kill -KILL "$(pid_of belief-sampler "$dir/two.txt")" "$(pid_of worker-1 "$dir/two.txt")"
 wait_rounds "$dir/two.db" supervised 7 || fail "no progress after the sampler and a worker died"
 kill -KILL "$(pid_of designer "$dir/two.txt")"
-set +e
-wait "$launcher"
-status=$?
-set -e
-[ "$status" = 0 ] || { cat "$dir/two.txt" >&2; fail "the supervised launch exited $status"; }
+wait_launch "$launcher" "$dir/two.txt" "the supervised launch"
 grep -q 'launch: belief-sampler exited (status 137); restarting' "$dir/two.txt" ||
   fail "the sampler's restart was not logged"
 grep -q 'launch: designer died (status 137); resuming session supervised' "$dir/two.txt" ||
@@ -121,11 +125,7 @@ launch_ports &
 launcher=$!
 wait_rounds "$dir/six.db" ports 3 || fail "the --plan-port session made no progress"
 kill -KILL "$(pid_of worker-0 "$dir/six.txt")" "$(pid_of worker-1 "$dir/six.txt")"
-set +e
-wait "$launcher"
-status=$?
-set -e
-[ "$status" = 0 ] || { cat "$dir/six.txt" >&2; fail "the --plan-port session exited $status"; }
+wait_launch "$launcher" "$dir/six.txt" "the --plan-port session"
 grep -q 'launch: worker-0 exited (status 137); restarting' "$dir/six.txt" ||
   fail "worker-0's restart was not logged"
 [ "$(sql "$dir/six.db" "select count(distinct round) || '/' || count(*) from rounds where session_id = 'ports'")" = 12/12 ] ||
