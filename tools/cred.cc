@@ -152,13 +152,7 @@ int Run(const RunFlags& flags, TerminationWatch* termination_watch) {
                  "--no-recorder is for --transport udpm (in one process the recorder is built in)");
   CRED_CHECK_ARG(flags.plan_url.empty() || !in_process,
                  "--plan-url is for --transport udpm (in one process plan traffic stays in it)");
-  CRED_CHECK_ARG(flags.plan_url.empty() || flags.plan_url.rfind("udpm://", 0) == 0,
-                 "--plan-url '" << flags.plan_url << "' is not a udpm:// URL");
-  if (!flags.plan_url.empty()) {
-    TransportFlags plan = flags.transport;  // the same rule as --lcm-url: ttl > 0 needs a key
-    plan.url = flags.plan_url;
-    TransportOptionsFromFlags(plan, flags.plan_url);
-  }
+  CheckPlanUrlFlag(flags.transport, flags.plan_url);
   CRED_CHECK_ARG(flags.resume_session.empty() || !flags.resume.empty(),
                  "--session names the session to resume and needs --resume");
   // Resuming: the session's own config, and its rounds so far, from the database.

@@ -23,7 +23,7 @@ RemotePlanningBackend::RemotePlanningBackend(Transport& transport, Options optio
                  "report_after_ms must be >= 10, got " << options_.report_after_ms);
   CRED_CHECK_ARG(options_.worker_timeout_ms >= 50,
                  "worker_timeout_ms must be >= 50, got " << options_.worker_timeout_ms);
-  CRED_CHECK_ARG(options_.plan_url.empty() || options_.plan_url.rfind("udpm://", 0) == 0,
+  CRED_CHECK_ARG(IsPlanUrl(options_.plan_url),
                  "plan_url '" << options_.plan_url
                               << "' is not a udpm:// URL (workers could not reply there)");
   heartbeat_sub_ = transport_.Subscribe<heartbeat_t>(

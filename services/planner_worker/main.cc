@@ -35,11 +35,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 600000.0));
   CLI11_PARSE(app, argc, argv);
   return cred::RunService("cred-planner-worker", [&](cred::Transport& transport) {
-    if (!options.plan_url.empty()) {
-      cred::TransportFlags plan = transport_flags;  // as --lcm-url: ttl > 0 needs a key
-      plan.url = options.plan_url;
-      cred::TransportOptionsFromFlags(plan, options.plan_url);
-    }
+    cred::CheckPlanUrlFlag(transport_flags, options.plan_url);
     const auto domain = cred::MakeDomain(cred::DomainConfigFromFlags(domain_flags));
     cred::PlannerWorker worker(transport, *domain, options);
     spdlog::info("cred-planner-worker '{}': planning {} on {}", options.worker_id, domain->name(),

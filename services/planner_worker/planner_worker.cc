@@ -26,7 +26,7 @@ PlannerWorker::PlannerWorker(Transport& transport, const Domain& domain, Options
                  "result_cache_size must be >= 1, got " << options_.result_cache_size);
   CRED_CHECK_ARG(std::isfinite(options_.sleep_plan_ms) && options_.sleep_plan_ms >= 0,
                  "sleep_plan_ms must be a finite number >= 0, got " << options_.sleep_plan_ms);
-  CRED_CHECK_ARG(options_.plan_url.empty() || options_.plan_url.rfind("udpm://", 0) == 0,
+  CRED_CHECK_ARG(IsPlanUrl(options_.plan_url),
                  "plan_url '" << options_.plan_url
                               << "' is not a udpm:// URL (other processes could not reach it)");
   if (options_.fingerprint.empty()) options_.fingerprint = DomainFingerprint(domain_);
@@ -165,7 +165,7 @@ void PlannerWorker::Reply(const std::string& reply_url, const plan_result_t& res
   // The designer hears results on the session transport as well, so a reply
   // URL that is not udpm:// or cannot be opened falls back to it.
   Transport* to = &transport_;
-  if (!reply_url.empty() && reply_url.rfind("udpm://", 0) == 0) {
+  if (!reply_url.empty() && IsPlanUrl(reply_url)) {
     try {
       to = &transports_.For(reply_url);
     } catch (const std::exception& e) {

@@ -11,6 +11,7 @@
 #include "common/domain.h"
 #include "domains/registry.h"
 #include "services/wire/messages.h"
+#include "services/wire/transport_pool.h"
 
 namespace cred {
 namespace {
@@ -96,6 +97,20 @@ void AddTransportFlags(CLI::App& app, TransportFlags* f, const std::string& defa
                "Allow a udpm URL with ttl > 0 (heard by other hosts) without --key-file");
 }
 
+namespace {
+// A udpm URL with ttl > 0 is heard by other hosts: without a key, only with --insecure.
+void CheckTtlNeedsKey(const TransportFlags& f, const std::string& url) {
+  int ttl = 0;  // LCM's default
+  const auto at = url.find("ttl=");
+  if (at != std::string::npos) ttl = std::atoi(url.c_str() + at + 4);
+  CRED_CHECK_ARG(url.rfind("udpm://", 0) != 0 || ttl == 0 || f.insecure,
+                 url << " has ttl=" << ttl
+                     << ": other hosts hear the session and anyone there could speak "
+                        "in it; give the session key with --key-file (or --insecure "
+                        "to run without one)");
+}
+}  // namespace
+
 LcmTransport::Options TransportOptionsFromFlags(const TransportFlags& f,
                                                 const std::string& default_url) {
   LcmTransport::Options options;
@@ -104,15 +119,13 @@ LcmTransport::Options TransportOptionsFromFlags(const TransportFlags& f,
     options.key = MessageAuthenticator::ReadKeyFile(f.key_file);
     return options;
   }
-  int ttl = 0;  // LCM's default
-  const auto at = options.url.find("ttl=");
-  if (at != std::string::npos) ttl = std::atoi(options.url.c_str() + at + 4);
-  CRED_CHECK_ARG(options.url.rfind("udpm://", 0) != 0 || ttl == 0 || f.insecure,
-                 options.url << " has ttl=" << ttl
-                             << ": other hosts hear the session and anyone there could speak "
-                                "in it; give the session key with --key-file (or --insecure "
-                                "to run without one)");
+  CheckTtlNeedsKey(f, options.url);
   return options;
+}
+
+void CheckPlanUrlFlag(const TransportFlags& f, const std::string& plan_url) {
+  CRED_CHECK_ARG(IsPlanUrl(plan_url), "--plan-url '" << plan_url << "' is not a udpm:// URL");
+  if (f.key_file.empty()) CheckTtlNeedsKey(f, plan_url);
 }
 
 void AddSessionFlags(CLI::App& app, SessionFlags* f) {

@@ -36,6 +36,11 @@ void AddTransportFlags(CLI::App& app, TransportFlags* flags, const std::string& 
 LcmTransport::Options TransportOptionsFromFlags(const TransportFlags& flags,
                                                 const std::string& default_url);
 
+// Checks a --plan-url flag (docs/pipeline.md, "Plan traffic"): "" or a
+// udpm:// URL (IsPlanUrl), and, as for --lcm-url, one with ttl > 0 only with
+// --key-file or --insecure. Throws InvalidArgument naming the flag.
+void CheckPlanUrlFlag(const TransportFlags& flags, const std::string& plan_url);
+
 // The LCM URL for multi-process sessions: host-only (ttl=0), so a session
 // stays off the lab network unless a deployment asks for ttl=1 (docs/deploy.md).
 inline constexpr char kDefaultUdpmUrl[] = "udpm://239.255.76.67:7667?ttl=0";

@@ -68,6 +68,20 @@ TEST(DomainConfigFromFlags, RejectsNavigationFlagsForOtherDomains) {
   EXPECT_THAT(ErrorOf(flags), HasSubstr("--start must be an OSM node id or \"lat,lon\""));
 }
 
+// The rule cred run and cred-planner-worker apply to --plan-url.
+TEST(CheckPlanUrlFlag, TakesUdpmOnlyAndTtlAboveZeroOnlyWithAKey) {
+  TransportFlags flags;
+  EXPECT_NO_THROW(CheckPlanUrlFlag(flags, ""));
+  EXPECT_NO_THROW(CheckPlanUrlFlag(flags, "udpm://239.255.76.67:7700?ttl=0"));
+  EXPECT_THROW(CheckPlanUrlFlag(flags, "memq://"), InvalidArgument);
+  EXPECT_THROW(CheckPlanUrlFlag(flags, "udpm://239.255.76.67:7700?ttl=1"), InvalidArgument);
+  flags.insecure = true;
+  EXPECT_NO_THROW(CheckPlanUrlFlag(flags, "udpm://239.255.76.67:7700?ttl=1"));
+  flags.insecure = false;
+  flags.key_file = "session.key";  // not read: only --lcm-url's key is
+  EXPECT_NO_THROW(CheckPlanUrlFlag(flags, "udpm://239.255.76.67:7700?ttl=1"));
+}
+
 }  // namespace
 }  // namespace cred
 

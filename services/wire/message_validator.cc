@@ -10,6 +10,7 @@
 
 #include "common/check.h"
 #include "services/wire/channels.h"
+#include "services/wire/transport_pool.h"
 
 namespace cred {
 
@@ -155,12 +156,10 @@ void CheckText(const std::string& text, const char* what, const Context& c, Reas
             c.limits.max_text_bytes);
 }
 
-// Where plan traffic may be sent (docs/pipeline.md, "Plan traffic"): "" (the
-// message's own transport) or a udpm:// URL of sane length.
+// Where plan traffic may be sent (docs/pipeline.md, "Plan traffic").
 void CheckPlanUrl(const std::string& url, const char* what, Reason& r) {
-  r.Require(url.empty() || (url.rfind("udpm://", 0) == 0 && url.size() <= 256 &&
-                            url.find_first_of(" \t\r\n") == std::string::npos),
-            what, ": '", url.substr(0, 64), "' is neither empty nor a udpm:// URL of at most 256 bytes");
+  r.Require(IsPlanUrl(url), what, ": '", url.substr(0, 64),
+            "' is neither empty nor a udpm:// URL of at most 256 bytes");
 }
 
 std::string CheckTrajectory(const trajectory_t& t, const Context& c) {

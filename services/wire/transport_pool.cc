@@ -4,6 +4,11 @@
 
 namespace cred {
 
+bool IsPlanUrl(const std::string& url) {
+  return url.empty() || (url.rfind("udpm://", 0) == 0 && url.size() <= 256 &&
+                         url.find_first_of(" \t\r\n") == std::string::npos);
+}
+
 TransportPool::~TransportPool() {
   for (auto& [url, transport] : opened_) transport->Stop();
 }

@@ -19,6 +19,11 @@
 
 namespace cred {
 
+// Where plan traffic may go: "" (the session transport) or a udpm:// URL of
+// at most 256 bytes without whitespace, which a process elsewhere can reach.
+// The validator holds plan_url and reply_url on the wire to it.
+bool IsPlanUrl(const std::string& url);
+
 class TransportPool {
  public:
   // Bounds the sockets a stream of distinct URLs could make the pool open.
