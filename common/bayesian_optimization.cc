@@ -133,6 +133,9 @@ std::vector<Eigen::VectorXd> BayesianOptimizer::SuggestBatch(
   CRED_CHECK_ARG(q >= 1, "batch size q = " << q << " must be >= 1");
   std::vector<Eigen::VectorXd> batch;
   const size_t registered = observations_.size();
+  // Fitted at the batch's first guided point; empty before it, and again if a
+  // fit or a belief fails (each later point is then fitted anew, as the first).
+  std::unique_ptr<Surrogate> surrogate;
   try {
     for (int j = 0; j < q; ++j) {
       if (num_observations() < options_.init_points || num_observations() == 0) {
@@ -140,19 +143,32 @@ std::vector<Eigen::VectorXd> BayesianOptimizer::SuggestBatch(
         on_each(batch.back());
         continue;
       }
-      double believed = 0.0;
-      batch.push_back(GuidedSuggest(j + 1 < q ? &believed : nullptr));
-      on_each(batch.back());
-      if (j + 1 < q) {
-        // A fallback's random point has no fitted mean: believe the mean of
-        // what is registered.
-        if (!std::isfinite(believed)) {
-          believed = 0.0;
-          for (const Observation& o : observations_) believed += o.value;
-          believed /= static_cast<double>(observations_.size());
-        }
-        if (!IsRegistered(batch.back())) observations_.push_back({batch.back(), believed});
+      const bool more = j + 1 < q;
+      if (surrogate == nullptr) {
+        batch.push_back(GuidedSuggest(more ? &surrogate : nullptr));
+      } else {
+        batch.push_back(BelievedSuggest(*surrogate));
       }
+      on_each(batch.back());
+      if (!more) break;
+      double believed = std::numeric_limits<double>::quiet_NaN();
+      if (surrogate != nullptr) {
+        const Eigen::VectorXd unit = ToUnit(batch.back());
+        believed = surrogate->gp.Predict(unit.transpose()).mean[0];
+        try {
+          surrogate->gp.Believe(unit, &surrogate->candidates);
+        } catch (const NotPositiveDefiniteError&) {
+          surrogate.reset();
+        }
+      }
+      // Without a GP (its fit failed) a fallback's random point has no
+      // fitted mean: believe the mean of what is registered.
+      if (!std::isfinite(believed)) {
+        believed = 0.0;
+        for (const Observation& o : observations_) believed += o.value;
+        believed /= static_cast<double>(observations_.size());
+      }
+      if (!IsRegistered(batch.back())) observations_.push_back({batch.back(), believed});
     }
   } catch (...) {
     observations_.resize(registered);  // an evaluation that failed leaves no belief behind
@@ -162,21 +178,22 @@ std::vector<Eigen::VectorXd> BayesianOptimizer::SuggestBatch(
   return batch;
 }
 
-Eigen::VectorXd BayesianOptimizer::GuidedSuggest(double* believed) {
-  if (believed != nullptr) *believed = std::numeric_limits<double>::quiet_NaN();
+Eigen::VectorXd BayesianOptimizer::ToUnit(const Eigen::VectorXd& theta) const {
+  return ((theta - lower_).array() / (upper_ - lower_).array()).matrix();
+}
+
+Eigen::VectorXd BayesianOptimizer::GuidedSuggest(std::unique_ptr<Surrogate>* keep) {
   const int n = num_observations();
   Eigen::MatrixXd X_unit(n, dimension());
   Eigen::VectorXd y(n);
   for (int i = 0; i < n; ++i) {
-    X_unit.row(i) = ((observations_[i].theta - lower_).array() /
-                     (upper_ - lower_).array())
-                        .transpose();
+    X_unit.row(i) = ToUnit(observations_[i].theta).transpose();
     y[i] = observations_[i].value;
   }
   GaussianProcess::Options gp_options = options_.gp;
   gp_options.seed = rng_();
   gp_options.num_threads = options_.num_threads;
-  GaussianProcess gp(gp_options);
+  auto surrogate = std::make_unique<Surrogate>(Surrogate{GaussianProcess(gp_options), {}});
   // The acquisition's random candidates do not depend on the fit: drawn
   // meanwhile on another thread, from a copy of the generator that replaces
   // it once the fit has succeeded (a failed fit's fallback draws from where
@@ -193,7 +210,7 @@ Eigen::VectorXd BayesianOptimizer::GuidedSuggest(double* believed) {
     if (draw.joinable()) draw.join();
   };
   try {
-    summary_.last_fit = gp.Fit(X_unit, y);
+    summary_.last_fit = surrogate->gp.Fit(X_unit, y);
   } catch (const NotPositiveDefiniteError& e) {
     join();
     return Fallback(std::string("GP fit failed: ") + e.what());
@@ -203,14 +220,23 @@ Eigen::VectorXd BayesianOptimizer::GuidedSuggest(double* believed) {
   }
   join();
   rng_ = drawn;
+  if (keep != nullptr) {
+    surrogate->candidates = surrogate->gp.Track(candidates);
+  } else {  // nothing to believe later: the predictions alone
+    surrogate->candidates.prediction = surrogate->gp.Predict(candidates);
+    surrogate->candidates.points = std::move(candidates);
+  }
+  const Eigen::VectorXd theta = BelievedSuggest(*surrogate);
+  if (keep != nullptr) *keep = std::move(surrogate);
+  return theta;
+}
 
-  const Eigen::VectorXd unit = MaximizeAcquisition(gp, candidates);
-  const Eigen::VectorXd theta = ToTheta(unit);
+Eigen::VectorXd BayesianOptimizer::BelievedSuggest(const Surrogate& surrogate) {
+  const Eigen::VectorXd theta = ToTheta(MaximizeAcquisition(surrogate));
   if (IsRegistered(theta)) {
     return Fallback("the acquisition maximiser is an already registered θ");
   }
   ++summary_.guided_suggestions;
-  if (believed != nullptr) *believed = gp.Predict(unit.transpose()).mean[0];
   return theta;
 }
 
@@ -225,10 +251,11 @@ Eigen::MatrixXd BayesianOptimizer::DrawCandidates(std::mt19937_64* rng) const {
   return candidates;
 }
 
-Eigen::VectorXd BayesianOptimizer::MaximizeAcquisition(const GaussianProcess& gp,
-                                                       const Eigen::MatrixXd& candidates) {
+Eigen::VectorXd BayesianOptimizer::MaximizeAcquisition(const Surrogate& surrogate) {
+  const GaussianProcess& gp = surrogate.gp;
+  const Eigen::MatrixXd& candidates = surrogate.candidates.points;
+  const GaussianProcess::Prediction& p = surrogate.candidates.prediction;
   const int m = static_cast<int>(candidates.rows());
-  const GaussianProcess::Prediction p = gp.Predict(candidates);
   const Eigen::VectorXd ucb = p.mean + options_.kappa * p.std;
 
   std::vector<int> order(m);

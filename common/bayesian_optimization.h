@@ -24,6 +24,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -91,8 +92,12 @@ class BayesianOptimizer {
   // "Kriging is well-suited to parallelize optimization", 2010): each point
   // maximises the acquisition of a GP that believes the points before it
   // return their posterior mean, so the batch spreads out where one step
-  // would have suggested the same point q times. The beliefs are dropped
-  // before it returns; register the real values. SuggestBatch(1) is Suggest().
+  // would have suggested the same point q times. As in that paper the GP is
+  // fitted once per batch: the later points keep its length scales, its
+  // normalisation of y and its random candidates, and each belief updates
+  // the candidates' variance in O(candidates × n) (GaussianProcess::Believe)
+  // instead of a new fit and prediction. The beliefs are dropped before it
+  // returns; register the real values. SuggestBatch(1) is Suggest().
   std::vector<Eigen::VectorXd> SuggestBatch(int q);
   // The same, calling on_each with each point as soon as it is chosen (before
   // the next is computed), so its evaluation can start meanwhile.
@@ -120,12 +125,21 @@ class BayesianOptimizer {
   // Maximiser of the acquisition over the unit cube for a conditioned GP.
   // n_random_candidates uniform points of the unit cube, drawn from *rng.
   Eigen::MatrixXd DrawCandidates(std::mt19937_64* rng) const;
-  Eigen::VectorXd MaximizeAcquisition(const GaussianProcess& gp,
-                                      const Eigen::MatrixXd& candidates);
+  // The GP of a batch's first guided point and its candidates' predictions,
+  // which the batch's beliefs then update.
+  struct Surrogate {
+    GaussianProcess gp;
+    GaussianProcess::TrackedPrediction candidates;
+  };
+  // The maximiser over the unit cube: the best candidate refined by L-BFGS.
+  Eigen::VectorXd MaximizeAcquisition(const Surrogate& surrogate);
   Eigen::VectorXd Fallback(const std::string& reason);
-  // A guided suggestion; *believed, when given, is set to the fitted GP's
-  // mean at it (the value the kriging believer assumes).
-  Eigen::VectorXd GuidedSuggest(double* believed);
+  // A guided suggestion from a new fit. With `keep` not null and the fit
+  // successful, *keep receives the surrogate (else it is left empty).
+  Eigen::VectorXd GuidedSuggest(std::unique_ptr<Surrogate>* keep);
+  // A guided suggestion from a batch's believing surrogate.
+  Eigen::VectorXd BelievedSuggest(const Surrogate& surrogate);
+  Eigen::VectorXd ToUnit(const Eigen::VectorXd& theta) const;
 
   Eigen::VectorXd lower_;
   Eigen::VectorXd upper_;

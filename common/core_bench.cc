@@ -140,6 +140,29 @@ void BM_BayesianOptimizationSuggest(benchmark::State& state) {
 // A fixed count: each Suggest advances the generator, so every run times the same 200.
 BENCHMARK(BM_BayesianOptimizationSuggest)->Arg(30)->Iterations(200)->Unit(benchmark::kMillisecond);
 
+// A kriging-believer batch of q after the same 30 observations: one fit and
+// one prediction at the candidates, then per further point a belief
+// (GaussianProcess::Believe) and a maximisation. s_per_point against
+// BM_BayesianOptimizationSuggest is what a batch saves per environment.
+void BM_BayesianOptimizationSuggestBatch(benchmark::State& state) {
+  const int d = 6;
+  const int q = static_cast<int>(state.range(0));
+  BayesianOptimizer::Options options;
+  options.seed = 3;
+  BayesianOptimizer bo(Eigen::VectorXd::Zero(d), Eigen::VectorXd::Ones(d), options);
+  for (int i = 0; i < 30; ++i) {
+    const Eigen::VectorXd theta = bo.Suggest();
+    bo.Register(theta, NegatedHartmann6(theta));
+  }
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(bo.SuggestBatch(q));
+  }
+  state.counters["s_per_point"] =
+      benchmark::Counter(q, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["fallbacks"] = bo.summary().fallback_suggestions;
+}
+BENCHMARK(BM_BayesianOptimizationSuggestBatch)->Arg(8)->Arg(16)->Iterations(25)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 }  // namespace cred
 

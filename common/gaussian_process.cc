@@ -328,7 +328,8 @@ GaussianProcess::Summary GaussianProcess::Fit(const Eigen::MatrixXd& X,
 
 void GaussianProcess::PredictBlock(const Eigen::MatrixXd& Xq, Eigen::Index start,
                                    Eigen::Index rows, Eigen::ArrayXXd* r_buffer,
-                                   Eigen::MatrixXd* kq_buffer, Prediction* prediction) const {
+                                   Eigen::MatrixXd* kq_buffer, Prediction* prediction,
+                                   Eigen::MatrixXd* whitened) const {
   const Eigen::Index n = X_.rows();
   Eigen::ArrayXXd& r = *r_buffer;
   Eigen::MatrixXd& Kq = *kq_buffer;
@@ -348,10 +349,16 @@ void GaussianProcess::PredictBlock(const Eigen::MatrixXd& Xq, Eigen::Index start
   cholesky_.matrixU().solveInPlace<Eigen::OnTheRight>(Kq);
   prediction->std.segment(start, rows) =
       ((1.0 - Kq.rowwise().squaredNorm().array()).max(0.0).sqrt() * y_scale_).matrix();
+  if (whitened != nullptr) whitened->middleRows(start, rows) = Kq;
 }
 
 GaussianProcess::Prediction GaussianProcess::Predict(
     const Eigen::MatrixXd& Xq) const {
+  return PredictInto(Xq, nullptr);
+}
+
+GaussianProcess::Prediction GaussianProcess::PredictInto(const Eigen::MatrixXd& Xq,
+                                                         Eigen::MatrixXd* whitened) const {
   CheckConditioned();
   CRED_CHECK_ARG(Xq.cols() == X_.cols(), "query points have "
                                              << Xq.cols()
@@ -363,6 +370,7 @@ GaussianProcess::Prediction GaussianProcess::Predict(
   Prediction prediction;
   prediction.mean.resize(m);
   prediction.std.resize(m);
+  if (whitened != nullptr) whitened->resize(m, n);
   // Blocks of queries keep the m×n temporaries small enough to be reused from
   // the heap and stay in cache; fresh multi-megabyte buffers cost more in page
   // faults than the arithmetic. Blocks are split among threads whole, so each
@@ -376,7 +384,7 @@ GaussianProcess::Prediction GaussianProcess::Predict(
   ParallelFor(threads, threads, [&](int t) {
     for (int b = t; b < num_blocks; b += threads) {
       const Eigen::Index start = static_cast<Eigen::Index>(b) * block;
-      PredictBlock(Xq, start, std::min(block, m - start), &r[t], &Kq[t], &prediction);
+      PredictBlock(Xq, start, std::min(block, m - start), &r[t], &Kq[t], &prediction, whitened);
     }
   });
   return prediction;
@@ -421,6 +429,66 @@ GaussianProcess::PointPrediction GaussianProcess::PredictWithGradient(
     out.std_gradient = Eigen::VectorXd::Zero(d);
   }
   return out;
+}
+
+GaussianProcess::TrackedPrediction GaussianProcess::Track(const Eigen::MatrixXd& Xq) const {
+  TrackedPrediction tracked;
+  tracked.prediction = PredictInto(Xq, &tracked.whitened);
+  tracked.points = Xq;
+  tracked.variance = (1.0 - tracked.whitened.rowwise().squaredNorm().array()).max(0.0).matrix();
+  return tracked;
+}
+
+void GaussianProcess::Believe(const Eigen::VectorXd& x, TrackedPrediction* tracked) {
+  CheckConditioned();
+  CRED_CHECK_ARG(x.size() == X_.cols(), "believed point has " << x.size() << " entries, the GP has "
+                                                              << X_.cols() << " inputs");
+  CRED_CHECK_ARG(x.allFinite(), "believed point has a non-finite entry");
+  if (tracked != nullptr) {
+    CRED_CHECK_ARG(tracked->whitened.cols() == X_.rows() && tracked->points.cols() == X_.cols() &&
+                       tracked->whitened.rows() == tracked->points.rows(),
+                   "the tracked prediction is not of this GP's data (" << tracked->whitened.cols()
+                                                                       << " columns, " << X_.rows()
+                                                                       << " observations)");
+  }
+  const Eigen::Index n = X_.rows();
+  const Eigen::RowVectorXd xs = ScaleInputs(x.transpose(), length_scales_);
+  Eigen::VectorXd k(n);
+  for (Eigen::Index i = 0; i < n; ++i) k[i] = Matern52((X_scaled_.row(i) - xs).norm());
+  // The new row of the Cholesky factor is [vᵀ, l]: L v = k, l² = k(x, x) + α − |v|².
+  const Eigen::VectorXd v = cholesky_.matrixL().solve(k);
+  const double l2 = 1.0 + options_.alpha - v.squaredNorm();
+  if (!(l2 > 1e-12)) {  // below, rounding decides whether the factor exists
+    throw NotPositiveDefiniteError(
+        "GaussianProcess::Believe: the point is too close to the data for K + alpha·I to stay "
+        "positive definite (alpha = " + std::to_string(options_.alpha) + ")");
+  }
+  const double believed = k.dot(weights_);  // normalised posterior mean at x
+  X_.conservativeResize(n + 1, Eigen::NoChange);
+  X_.row(n) = x.transpose();
+  y_normalized_.conservativeResize(n + 1);
+  y_normalized_[n] = believed;
+  try {
+    Factorize(length_scales_);
+  } catch (const NotPositiveDefiniteError&) {  // rounding, at the edge of l² > 0
+    X_.conservativeResize(n, Eigen::NoChange);
+    y_normalized_.conservativeResize(n);
+    Factorize(length_scales_);
+    throw;
+  }
+
+  if (tracked == nullptr) return;
+  const Eigen::Index m = tracked->points.rows();
+  const Eigen::MatrixXd Q = ScaleInputs(tracked->points, length_scales_);
+  Eigen::VectorXd w(m);
+  for (Eigen::Index i = 0; i < m; ++i) w[i] = Matern52((Q.row(i) - xs).norm());
+  // The new whitened column: (k(x_i, x) − row_i · v) / l. The mean is
+  // unchanged (the believed value is the mean); the variance loses w².
+  w = (w - tracked->whitened * v) / std::sqrt(l2);
+  tracked->whitened.conservativeResize(Eigen::NoChange, n + 1);
+  tracked->whitened.col(n) = w;
+  tracked->variance = (tracked->variance - w.cwiseAbs2()).cwiseMax(0.0);
+  tracked->prediction.std = tracked->variance.cwiseSqrt() * y_scale_;
 }
 
 }  // namespace cred

@@ -112,6 +112,26 @@ class GaussianProcess {
   // The same at one point, plus gradients w.r.t. x. O(n·d + n²).
   PointPrediction PredictWithGradient(const Eigen::VectorXd& x) const;
 
+  // Predictions at fixed query points that Believe keeps current at O(m·n)
+  // per belief instead of Predict's O(m·n·(d + n)).
+  struct TrackedPrediction {
+    Eigen::MatrixXd points;    // m × d, the query points
+    Prediction prediction;     // at them
+    Eigen::VectorXd variance;  // of f in normalised-y units
+    Eigen::MatrixXd whitened;  // m × n: row i is (L⁻¹ k(X, x_i))ᵀ, L the Cholesky factor
+  };
+  // Predict at the rows of Xq, keeping what Believe needs to update them.
+  TrackedPrediction Track(const Eigen::MatrixXd& Xq) const;
+
+  // The kriging believer's step (Ginsbourger, Le Riche & Carraro 2010): adds
+  // x to the data with the posterior mean at x as its value, keeping the
+  // length scales and y's normalisation. The posterior mean is unchanged and
+  // the variance shrinks near x; `tracked` (from Track on this GP, or null)
+  // is updated to what Track would now give. Throws NotPositiveDefiniteError
+  // if x is too close to the data for the kernel matrix (the GP is then left
+  // as it was) and InvalidArgument on a wrong size or a non-finite entry.
+  void Believe(const Eigen::VectorXd& x, TrackedPrediction* tracked = nullptr);
+
   bool is_conditioned() const { return conditioned_; }
   int num_inputs() const { return static_cast<int>(X_.cols()); }
   int num_observations() const { return static_cast<int>(X_.rows()); }
@@ -128,9 +148,11 @@ class GaussianProcess {
   void CheckConditioned() const;
   // Predict's work for query rows [start, start + rows), with buffers of the
   // calling thread.
+  // With whitened not null, rows [start, start + rows) of it receive Kq·L⁻ᵀ.
   void PredictBlock(const Eigen::MatrixXd& Xq, Eigen::Index start, Eigen::Index rows,
                     Eigen::ArrayXXd* r_buffer, Eigen::MatrixXd* kq_buffer,
-                    Prediction* prediction) const;
+                    Prediction* prediction, Eigen::MatrixXd* whitened) const;
+  Prediction PredictInto(const Eigen::MatrixXd& Xq, Eigen::MatrixXd* whitened) const;
   // Non-throwing core of LogMarginalLikelihood: false where the kernel matrix
   // is not positive definite.
   bool TryLogMarginalLikelihood(const Eigen::VectorXd& log_length_scales,

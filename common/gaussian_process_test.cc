@@ -149,6 +149,77 @@ TEST(GaussianProcessTest, FitIsDeterministicForASeed) {
   EXPECT_GT(sa.iterations, 0);
 }
 
+// The kriging believer's update. Without normalisation a belief is exactly a
+// conditioning on (x, the mean at x) with the same length scales; with it the
+// normalisation is kept, so the mean stays and the variance at x vanishes; and
+// the tracked predictions, updated belief by belief, are what Track gives anew.
+TEST(GaussianProcessTest, BelievingAPointIsConditioningOnItsMean) {
+  const Eigen::MatrixXd X = RandomMatrix(20, 3, 11);
+  const Eigen::VectorXd y = SmoothFunction(X);
+  const Eigen::MatrixXd Xq = RandomMatrix(700, 3, 12);
+  const Eigen::MatrixXd beliefs = RandomMatrix(4, 3, 13);
+  for (const bool normalize : {false, true}) {
+    SCOPED_TRACE(normalize ? "normalize_y" : "raw y");
+    GaussianProcess::Options options;
+    options.normalize_y = normalize;
+    options.seed = 5;
+    GaussianProcess gp(options);
+    gp.Fit(X, y);
+    const GaussianProcess::Prediction before = gp.Predict(Xq);
+    GaussianProcess::TrackedPrediction tracked = gp.Track(Xq);
+    EXPECT_EQ(tracked.prediction.mean, before.mean);
+    EXPECT_EQ(tracked.prediction.std, before.std);
+    Eigen::MatrixXd X_all = X;
+    Eigen::VectorXd y_all = y;
+    for (int b = 0; b < beliefs.rows(); ++b) {
+      const Eigen::VectorXd x = beliefs.row(b).transpose();
+      const double mean_at_x = gp.Predict(x.transpose()).mean[0];
+      gp.Believe(x, &tracked);
+      EXPECT_EQ(gp.num_observations(), X.rows() + b + 1);
+      X_all.conservativeResize(X_all.rows() + 1, Eigen::NoChange);
+      X_all.row(X_all.rows() - 1) = x.transpose();
+      y_all.conservativeResize(y_all.size() + 1);
+      y_all[y_all.size() - 1] = mean_at_x;
+      const GaussianProcess::Prediction after = gp.Predict(Xq);
+      EXPECT_LT((after.mean - before.mean).cwiseAbs().maxCoeff(), 1e-9) << "belief " << b;
+      EXPECT_TRUE((after.std.array() <= before.std.array() + 1e-12).all()) << "belief " << b;
+      EXPECT_LT(gp.Predict(x.transpose()).std[0], 1e-2 * before.std.maxCoeff()) << "belief " << b;
+      const GaussianProcess::TrackedPrediction fresh = gp.Track(Xq);
+      EXPECT_LT((tracked.prediction.mean - fresh.prediction.mean).cwiseAbs().maxCoeff(), 1e-9);
+      EXPECT_LT((tracked.prediction.std - fresh.prediction.std).cwiseAbs().maxCoeff(), 1e-9) << "belief " << b;
+      EXPECT_LT((tracked.whitened - fresh.whitened).cwiseAbs().maxCoeff(), 1e-9) << "belief " << b;
+      if (!normalize) {
+        GaussianProcess conditioned(options);
+        conditioned.Condition(X_all, y_all, gp.length_scales());
+        const GaussianProcess::Prediction reference = conditioned.Predict(Xq);
+        EXPECT_LT((after.mean - reference.mean).cwiseAbs().maxCoeff(), 1e-9) << "belief " << b;
+        EXPECT_LT((after.std - reference.std).cwiseAbs().maxCoeff(), 1e-9) << "belief " << b;
+      }
+    }
+  }
+}
+
+TEST(GaussianProcessTest, BelievingADataPointWithoutJitterIsAClearErrorAndChangesNothing) {
+  Eigen::MatrixXd X(3, 1);
+  X << 0.1, 0.5, 0.9;
+  GaussianProcess::Options options;
+  options.alpha = 0.0;
+  GaussianProcess gp(options);
+  gp.Condition(X, Eigen::Vector3d(1, 2, 3), Eigen::VectorXd::Constant(1, 0.5));
+  const Eigen::MatrixXd Xq = RandomMatrix(50, 1, 3);
+  GaussianProcess::TrackedPrediction tracked = gp.Track(Xq);
+  const GaussianProcess::Prediction before = gp.Predict(Xq);
+  EXPECT_THROW(gp.Believe(Eigen::VectorXd::Constant(1, 0.5), &tracked), NotPositiveDefiniteError);
+  EXPECT_EQ(gp.num_observations(), 3);
+  EXPECT_EQ(gp.Predict(Xq).mean, before.mean);
+  EXPECT_EQ(tracked.prediction.std, before.std);
+  EXPECT_THROW(gp.Believe(Eigen::VectorXd::Constant(2, 0.5)), InvalidArgument);
+  EXPECT_THROW(gp.Believe(Eigen::VectorXd::Constant(1, std::nan(""))), InvalidArgument);
+  GaussianProcess::TrackedPrediction stale = gp.Track(Xq);
+  gp.Believe(Eigen::VectorXd::Constant(1, 0.3), &stale);
+  EXPECT_THROW(gp.Believe(Eigen::VectorXd::Constant(1, 0.7), &tracked), InvalidArgument);  // of 3, not 4, points
+}
+
 TEST(GaussianProcessTest, SingularKernelMatrixIsAClearError) {
   Eigen::MatrixXd X(3, 1);
   X << 0.2, 0.2, 0.7;  // a repeated input makes K singular without jitter
