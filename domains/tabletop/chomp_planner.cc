@@ -217,12 +217,13 @@ ChompPlanner::Summary ChompPlanner::Optimize(const TabletopScene& scene, const C
                                              const Eigen::MatrixXd& initial, int iterations, double smoothness_scale,
                                              double reward_scale) const {
   TabletopScene::DataPtr data = scene.MakeData();
-  return Optimize(scene, data.get(), reward, initial, iterations, smoothness_scale, reward_scale);
+  return Optimize(scene, data.get(), reward, initial, iterations, smoothness_scale, reward_scale,
+                  /*check_collision=*/true);
 }
 
 ChompPlanner::Summary ChompPlanner::Optimize(const TabletopScene& scene, mjData_* data, const ChompReward& reward,
                                              const Eigen::MatrixXd& initial, int iterations, double smoothness_scale,
-                                             double reward_scale) const {
+                                             double reward_scale, bool check_collision) const {
   CRED_CHECK_ARG(initial.rows() == options_.waypoints && initial.cols() == 3 && initial.allFinite(),
                  "the initial trajectory must be " << options_.waypoints << " x 3 finite, got " << initial.rows()
                                                    << " x " << initial.cols());
@@ -276,8 +277,10 @@ ChompPlanner::Summary ChompPlanner::Optimize(const TabletopScene& scene, mjData_
   summary.trajectory = xi;
   summary.measurement = MeasureTrajectory(scene, xi, data);
   summary.reward = RewardOf(reward, summary.measurement);
-  summary.collision = FirstCollision(scene, xi, options_.substeps, data);
-  summary.collision_free = summary.collision.empty();
+  if (check_collision) {
+    summary.collision = FirstCollision(scene, xi, options_.substeps, data);
+    summary.collision_free = summary.collision.empty();
+  }
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return summary;
 }
@@ -289,14 +292,20 @@ ChompPlanner::Summary ChompPlanner::Plan(const TabletopScene& scene, const Chomp
   int iterations = 0;
   for (size_t k = 0; k < options_.detours.size(); ++k) {
     Summary s = Optimize(scene, data.get(), reward, InitialTrajectory(scene, options_.detours[k]),
-                         options_.iterations, 1.0, 1.0);
+                         options_.iterations, 1.0, 1.0, /*check_collision=*/false);
     s.initial_trajectory = static_cast<int>(k);
     iterations += s.iterations;
-    // Collision-free first, then the true reward, then CHOMP's own cost.
+    // Collision-free first, then the true reward, then CHOMP's own cost. Once
+    // the best so far is collision-free, one that does not beat it on reward
+    // and cost cannot be chosen whatever its contacts: it is not checked (the
+    // check is about a fifth of a plan).
+    const bool beats = s.reward > best.reward + 1e-12 ||
+                       (s.reward > best.reward - 1e-12 && s.final_cost < best.final_cost);
+    if (best.initial_trajectory >= 0 && best.collision_free && !beats) continue;
+    s.collision = FirstCollision(scene, s.trajectory, options_.substeps, data.get());
+    s.collision_free = s.collision.empty();
     const bool better = best.initial_trajectory < 0 || (s.collision_free && !best.collision_free) ||
-                        (s.collision_free == best.collision_free &&
-                         (s.reward > best.reward + 1e-12 ||
-                          (s.reward > best.reward - 1e-12 && s.final_cost < best.final_cost)));
+                        (s.collision_free == best.collision_free && beats);
     if (better) best = std::move(s);
   }
   best.iterations = iterations;

@@ -129,8 +129,10 @@ class ChompPlanner {
   static void ClipToLimits(Eigen::MatrixXd* trajectory);
 
  private:
+  // With check_collision false, collision_free and collision are left unset
+  // (Plan checks only the trajectories that can still be chosen).
   Summary Optimize(const TabletopScene& scene, mjData_* data, const ChompReward& reward, const Eigen::MatrixXd& initial,
-                   int iterations, double smoothness_scale, double reward_scale) const;
+                   int iterations, double smoothness_scale, double reward_scale, bool check_collision) const;
   // F and its gradient over the interior waypoints (rows 1 … N−2).
   double Cost(const TabletopScene& scene, mjData_* arm_data, const ChompReward& reward, const Eigen::MatrixXd& xi,
               double alpha, double beta, Eigen::MatrixXd* gradient) const;

@@ -54,6 +54,47 @@ TEST(ChompPlanner, PlansReachTheGoalWithinJointLimitsWithoutCollisions) {
   }
 }
 
+// Plan checks contacts only of trajectories that can still be chosen; it
+// must choose what checking every one of them chooses (collision-free first,
+// then the true reward, then CHOMP's cost). Few obstacle weight and many
+// detours make some of them collide.
+TEST(ChompPlanner, CheckingOnlyTrajectoriesThatCanBeChosenChoosesAsCheckingAll) {
+  for (const double obstacle_weight : {4.0, 0.05}) {
+    ChompPlanner::Options options;
+    options.obstacle_weight = obstacle_weight;
+    const ChompPlanner planner(options);
+    int colliding = 0, cases = 0;
+    for (uint64_t seed : {21u, 22u, 23u, 24u}) {
+      const TabletopScene scene(RandomLayout(seed));
+      for (const ChompReward& reward : {GroupReward(0, 0, 0, -1), GroupReward(0.9, 0.2, -0.3, 0.1),
+                                        GroupReward(0.5, 0.5, 0.5, 0.5), GroupReward(1, 1, 1, 0)}) {
+        ChompPlanner::Summary expected;
+        for (size_t k = 0; k < options.detours.size(); ++k) {
+          ChompPlanner::Summary s =
+              planner.Optimize(scene, reward, planner.InitialTrajectory(scene, options.detours[k]), options.iterations);
+          colliding += s.collision_free ? 0 : 1;
+          const bool better = expected.initial_trajectory < 0 || (s.collision_free && !expected.collision_free) ||
+                              (s.collision_free == expected.collision_free &&
+                               (s.reward > expected.reward + 1e-12 ||
+                                (s.reward > expected.reward - 1e-12 && s.final_cost < expected.final_cost)));
+          s.initial_trajectory = static_cast<int>(k);
+          if (better) expected = s;
+        }
+        const ChompPlanner::Summary planned = planner.Plan(scene, reward);
+        ++cases;
+        EXPECT_EQ(planned.initial_trajectory, expected.initial_trajectory) << "layout " << seed;
+        EXPECT_EQ(planned.trajectory, expected.trajectory) << "layout " << seed;
+        EXPECT_EQ(planned.collision_free, expected.collision_free) << "layout " << seed;
+        EXPECT_EQ(planned.collision, expected.collision) << "layout " << seed;
+        EXPECT_EQ(planned.reward, expected.reward) << "layout " << seed;
+      }
+    }
+    if (obstacle_weight < 1.0) {
+      EXPECT_GT(colliding, 0) << "no colliding trajectory among " << 5 * cases;
+    }
+  }
+}
+
 TEST(ChompPlanner, PenalisingElectronicsPassesOverFewerElectronicsThanTheNeutralPlan) {
   const ChompPlanner planner(ChompPlanner::Options{});
   double neutral = 0.0, averse = 0.0;
