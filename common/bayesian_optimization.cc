@@ -132,49 +132,49 @@ std::vector<Eigen::VectorXd> BayesianOptimizer::SuggestBatch(
     int q, const std::function<void(const Eigen::VectorXd&)>& on_each) {
   CRED_CHECK_ARG(q >= 1, "batch size q = " << q << " must be >= 1");
   std::vector<Eigen::VectorXd> batch;
-  const size_t registered = observations_.size();
+  // The beliefs go however the batch ends (an evaluation in on_each may
+  // throw); the real values are registered later.
+  struct DropBeliefs {
+    std::vector<Observation>* observations;
+    size_t registered;
+    ~DropBeliefs() { observations->resize(registered); }
+  } drop_beliefs{&observations_, observations_.size()};
   // Fitted at the batch's first guided point; empty before it, and again if a
   // fit or a belief fails (each later point is then fitted anew, as the first).
   std::unique_ptr<Surrogate> surrogate;
-  try {
-    for (int j = 0; j < q; ++j) {
-      if (num_observations() < options_.init_points || num_observations() == 0) {
-        batch.push_back(Suggest());  // random: needs no belief
-        on_each(batch.back());
-        continue;
-      }
-      const bool more = j + 1 < q;
-      if (surrogate == nullptr) {
-        batch.push_back(GuidedSuggest(more ? &surrogate : nullptr));
-      } else {
-        batch.push_back(BelievedSuggest(*surrogate));
-      }
+  for (int j = 0; j < q; ++j) {
+    if (num_observations() < options_.init_points || num_observations() == 0) {
+      batch.push_back(Suggest());  // random: needs no belief
       on_each(batch.back());
-      if (!more) break;
-      double believed = std::numeric_limits<double>::quiet_NaN();
-      if (surrogate != nullptr) {
-        const Eigen::VectorXd unit = ToUnit(batch.back());
-        believed = surrogate->gp.Predict(unit.transpose()).mean[0];
-        try {
-          surrogate->gp.Believe(unit, &surrogate->candidates);
-        } catch (const NotPositiveDefiniteError&) {
-          surrogate.reset();
-        }
-      }
-      // Without a GP (its fit failed) a fallback's random point has no
-      // fitted mean: believe the mean of what is registered.
-      if (!std::isfinite(believed)) {
-        believed = 0.0;
-        for (const Observation& o : observations_) believed += o.value;
-        believed /= static_cast<double>(observations_.size());
-      }
-      if (!IsRegistered(batch.back())) observations_.push_back({batch.back(), believed});
+      continue;
     }
-  } catch (...) {
-    observations_.resize(registered);  // an evaluation that failed leaves no belief behind
-    throw;
+    const bool more = j + 1 < q;
+    if (surrogate == nullptr) {
+      batch.push_back(GuidedSuggest(more ? &surrogate : nullptr));
+    } else {
+      batch.push_back(BelievedSuggest(*surrogate));
+    }
+    on_each(batch.back());
+    if (!more) break;
+    double believed = std::numeric_limits<double>::quiet_NaN();
+    if (surrogate != nullptr) {
+      const Eigen::VectorXd unit = ToUnit(batch.back());
+      believed = surrogate->gp.Predict(unit.transpose()).mean[0];
+      try {
+        surrogate->gp.Believe(unit, &surrogate->candidates);
+      } catch (const NotPositiveDefiniteError&) {
+        surrogate.reset();
+      }
+    }
+    // Without a GP (its fit failed) a fallback's random point has no
+    // fitted mean: believe the mean of what is registered.
+    if (!std::isfinite(believed)) {
+      believed = 0.0;
+      for (const Observation& o : observations_) believed += o.value;
+      believed /= static_cast<double>(observations_.size());
+    }
+    if (!IsRegistered(batch.back())) observations_.push_back({batch.back(), believed});
   }
-  observations_.resize(registered);  // the beliefs go; the real values come
   return batch;
 }
 

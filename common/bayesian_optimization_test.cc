@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <stdexcept>
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -151,6 +153,32 @@ TEST(BayesianOptimizerTest, IsDeterministicForASeed) {
   options.seed = 8;
   BayesianOptimizer c(kBraninLower, kBraninUpper, options);
   EXPECT_NE(c.Suggest(), BayesianOptimizer(kBraninLower, kBraninUpper).Suggest());
+}
+
+// A batch whose evaluation throws part-way (on_each) leaves no beliefs
+// behind: the optimiser goes on as one that never started that batch.
+TEST(BayesianOptimizerTest, ABatchThatThrowsLeavesNoBeliefs) {
+  BayesianOptimizer::Options options;
+  options.seed = 4;
+  BayesianOptimizer bo(kBraninLower, kBraninUpper, options);
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::VectorXd theta = bo.Suggest();
+    bo.Register(theta, -Branin(theta));
+  }
+  BayesianOptimizer twin = bo;
+  int seen = 0;
+  EXPECT_THROW(bo.SuggestBatch(6,
+                               [&](const Eigen::VectorXd&) {
+                                 if (++seen == 3) throw std::runtime_error("planner failed");
+                               }),
+               std::runtime_error);
+  EXPECT_EQ(seen, 3);
+  EXPECT_EQ(bo.num_observations(), 8);
+  EXPECT_EQ(bo.observations().back().theta, twin.observations().back().theta);
+  // The generator moved on (the failed batch drew its candidates), so
+  // compare with a twin that drew the same and then succeeded.
+  twin.SuggestBatch(6);
+  EXPECT_EQ(bo.SuggestBatch(4), twin.SuggestBatch(4));
 }
 
 TEST(BayesianOptimizerTest, SuggestionsDoNotDependOnTheThreadCount) {
