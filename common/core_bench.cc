@@ -120,17 +120,22 @@ double NegatedHartmann6(const Eigen::VectorXd& x) {
   return sum;
 }
 
-void BM_BayesianOptimizationSuggest(benchmark::State& state) {
+// An optimiser over the 6-D unit cube with the observations a run would have
+// after n steps of its own on the negated Hartmann function.
+BayesianOptimizer HartmannOptimizerAfter(int n) {
   const int d = 6;
-  const int n = static_cast<int>(state.range(0));
   BayesianOptimizer::Options options;
   options.seed = 3;
   BayesianOptimizer bo(Eigen::VectorXd::Zero(d), Eigen::VectorXd::Ones(d), options);
-  // The observations a run would have after n steps of its own.
   for (int i = 0; i < n; ++i) {
     const Eigen::VectorXd theta = bo.Suggest();
     bo.Register(theta, NegatedHartmann6(theta));
   }
+  return bo;
+}
+
+void BM_BayesianOptimizationSuggest(benchmark::State& state) {
+  BayesianOptimizer bo = HartmannOptimizerAfter(static_cast<int>(state.range(0)));
   for (auto _ : state) {
     benchmark::DoNotOptimize(bo.Suggest());
   }
@@ -145,15 +150,8 @@ BENCHMARK(BM_BayesianOptimizationSuggest)->Arg(30)->Iterations(200)->Unit(benchm
 // (GaussianProcess::Believe) and a maximisation. s_per_point against
 // BM_BayesianOptimizationSuggest is what a batch saves per environment.
 void BM_BayesianOptimizationSuggestBatch(benchmark::State& state) {
-  const int d = 6;
   const int q = static_cast<int>(state.range(0));
-  BayesianOptimizer::Options options;
-  options.seed = 3;
-  BayesianOptimizer bo(Eigen::VectorXd::Zero(d), Eigen::VectorXd::Ones(d), options);
-  for (int i = 0; i < 30; ++i) {
-    const Eigen::VectorXd theta = bo.Suggest();
-    bo.Register(theta, NegatedHartmann6(theta));
-  }
+  BayesianOptimizer bo = HartmannOptimizerAfter(30);
   for (auto _ : state) {
     benchmark::DoNotOptimize(bo.SuggestBatch(q));
   }
