@@ -158,10 +158,8 @@ std::vector<Eigen::VectorXd> BayesianOptimizer::SuggestBatch(
     if (!more) break;
     double believed = std::numeric_limits<double>::quiet_NaN();
     if (surrogate != nullptr) {
-      const Eigen::VectorXd unit = ToUnit(batch.back());
-      believed = surrogate->gp.Predict(unit.transpose()).mean[0];
       try {
-        surrogate->gp.Believe(unit, &surrogate->candidates);
+        believed = surrogate->gp.Believe(ToUnit(batch.back()), &surrogate->candidates);
       } catch (const NotPositiveDefiniteError&) {
         surrogate.reset();
       }

@@ -122,7 +122,6 @@ class BayesianOptimizer {
   Eigen::VectorXd RandomUnitPoint();
   Eigen::VectorXd ToTheta(const Eigen::VectorXd& unit) const;
   bool IsRegistered(const Eigen::VectorXd& theta) const;
-  // Maximiser of the acquisition over the unit cube for a conditioned GP.
   // n_random_candidates uniform points of the unit cube, drawn from *rng.
   Eigen::MatrixXd DrawCandidates(std::mt19937_64* rng) const;
   // The GP of a batch's first guided point and its candidates' predictions,

@@ -439,7 +439,7 @@ GaussianProcess::TrackedPrediction GaussianProcess::Track(const Eigen::MatrixXd&
   return tracked;
 }
 
-void GaussianProcess::Believe(const Eigen::VectorXd& x, TrackedPrediction* tracked) {
+double GaussianProcess::Believe(const Eigen::VectorXd& x, TrackedPrediction* tracked) {
   CheckConditioned();
   CRED_CHECK_ARG(x.size() == X_.cols(), "believed point has " << x.size() << " entries, the GP has "
                                                               << X_.cols() << " inputs");
@@ -477,7 +477,8 @@ void GaussianProcess::Believe(const Eigen::VectorXd& x, TrackedPrediction* track
     throw;
   }
 
-  if (tracked == nullptr) return;
+  const double believed_original = y_mean_ + y_scale_ * believed;
+  if (tracked == nullptr) return believed_original;
   const Eigen::Index m = tracked->points.rows();
   const Eigen::MatrixXd Q = ScaleInputs(tracked->points, length_scales_);
   Eigen::VectorXd w(m);
@@ -489,6 +490,7 @@ void GaussianProcess::Believe(const Eigen::VectorXd& x, TrackedPrediction* track
   tracked->whitened.col(n) = w;
   tracked->variance = (tracked->variance - w.cwiseAbs2()).cwiseMax(0.0);
   tracked->prediction.std = tracked->variance.cwiseSqrt() * y_scale_;
+  return believed_original;
 }
 
 }  // namespace cred

@@ -127,10 +127,11 @@ class GaussianProcess {
   // x to the data with the posterior mean at x as its value, keeping the
   // length scales and y's normalisation. The posterior mean is unchanged and
   // the variance shrinks near x; `tracked` (from Track on this GP, or null)
-  // is updated to what Track would now give. Throws NotPositiveDefiniteError
-  // if x is too close to the data for the kernel matrix (the GP is then left
-  // as it was) and InvalidArgument on a wrong size or a non-finite entry.
-  void Believe(const Eigen::VectorXd& x, TrackedPrediction* tracked = nullptr);
+  // is updated to what Track would now give. Returns the believed value (in
+  // original y units). Throws NotPositiveDefiniteError if x is too close to
+  // the data for the kernel matrix (the GP is then left as it was) and
+  // InvalidArgument on a wrong size or a non-finite entry.
+  double Believe(const Eigen::VectorXd& x, TrackedPrediction* tracked = nullptr);
 
   bool is_conditioned() const { return conditioned_; }
   int num_inputs() const { return static_cast<int>(X_.cols()); }
@@ -152,6 +153,7 @@ class GaussianProcess {
   void PredictBlock(const Eigen::MatrixXd& Xq, Eigen::Index start, Eigen::Index rows,
                     Eigen::ArrayXXd* r_buffer, Eigen::MatrixXd* kq_buffer,
                     Prediction* prediction, Eigen::MatrixXd* whitened) const;
+  // Predict, and with whitened not null Kq·L⁻ᵀ of all the query points.
   Prediction PredictInto(const Eigen::MatrixXd& Xq, Eigen::MatrixXd* whitened) const;
   // Non-throwing core of LogMarginalLikelihood: false where the kernel matrix
   // is not positive definite.

@@ -174,7 +174,7 @@ TEST(GaussianProcessTest, BelievingAPointIsConditioningOnItsMean) {
     for (int b = 0; b < beliefs.rows(); ++b) {
       const Eigen::VectorXd x = beliefs.row(b).transpose();
       const double mean_at_x = gp.Predict(x.transpose()).mean[0];
-      gp.Believe(x, &tracked);
+      EXPECT_NEAR(gp.Believe(x, &tracked), mean_at_x, 1e-12 * std::max(1.0, std::abs(mean_at_x)));
       EXPECT_EQ(gp.num_observations(), X.rows() + b + 1);
       X_all.conservativeResize(X_all.rows() + 1, Eigen::NoChange);
       X_all.row(X_all.rows() - 1) = x.transpose();
