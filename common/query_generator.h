@@ -120,11 +120,15 @@ class QueryGenerator {
 };
 
 // The default batch size for `workers` planner workers: the smallest q of
-// at least ceil(W / M) whose q × M plans share evenly among the W workers
-// (W divides q × M), or kMaxDefaultBoBatch when no q up to it does; never
-// more than the environments evaluated. With M = 10: 1 for 1, 2, 5 or 10
-// workers, 2 for 4, 3 for 3 or 6, 4 for 8, 8 for 16, 16 for 32. cred run's and
-// cred study's default.
+// at least kMinDefaultBoBatch and ceil(W / M) whose q × M plans share evenly
+// among the W workers (W divides q × M), or kMaxDefaultBoBatch when no q up
+// to it does; never more than the environments evaluated. With M = 10: 8 for
+// 1, 2, 4, 5, 8, 10 or 16 workers, 9 for 3 or 6, 16 for 32. The floor: a
+// step of few short plans is bound by its message round trip and the GP fit
+// of its first point, and batches of 8 (and 16) kept CRED's accuracy on
+// navigation and tabletop (docs/scaling.md). cred run's and cred study's
+// default; cred-experiment keeps the paper's q = 1.
+constexpr int kMinDefaultBoBatch = 8;
 constexpr int kMaxDefaultBoBatch = 16;
 int BoBatchForWorkers(int workers, const QueryGenerator::Options& options);
 

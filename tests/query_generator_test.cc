@@ -245,18 +245,24 @@ TEST(QueryGeneratorOptionsTest, RejectsBadOptions) {
 
 TEST(BoBatchForWorkersTest, FillsTheWorkersWithEvenShares) {
   QueryGenerator::Options o;  // M = 10, 30 environments
-  // q × M plans must share evenly: q = 8 at W = 16 gives every worker 5.
+  // At least 8, and q × M plans must share evenly: 9 at W = 3 gives every
+  // worker 30, 16 at W = 32 every worker 5; 14 at W = 7.
   const std::vector<std::pair<int, int>> expected = {
-      {1, 1}, {2, 1}, {3, 3}, {4, 2}, {5, 1}, {8, 4}, {10, 1}, {16, 8}, {32, 16}, {64, 16}, {0, 1}};
+      {1, 8}, {2, 8}, {3, 9}, {4, 8}, {5, 8}, {6, 9}, {7, 14}, {8, 8}, {10, 8}, {12, 12},
+      {16, 8}, {32, 16}, {64, 16}, {0, 8}};
   for (const auto& [workers, q] : expected) {
     EXPECT_EQ(BoBatchForWorkers(workers, o), q) << workers << " workers";
   }
   o.environment_evaluations = 3;  // never more than a round evaluates
   EXPECT_EQ(BoBatchForWorkers(16, o), 3);
   o.environment_evaluations = 30;
+  o.environment_evaluations = 12;  // no q in [8, 12] shares 10 plans each among 7
+  EXPECT_EQ(BoBatchForWorkers(7, o), 12);
+  o.environment_evaluations = 30;
   o.num_diverse_weights = 16;
-  EXPECT_EQ(BoBatchForWorkers(16, o), 1);
-  EXPECT_EQ(BoBatchForWorkers(32, o), 2);
+  EXPECT_EQ(BoBatchForWorkers(16, o), 8);
+  EXPECT_EQ(BoBatchForWorkers(32, o), 8);
+  EXPECT_EQ(BoBatchForWorkers(3, o), 9);
 }
 
 }  // namespace

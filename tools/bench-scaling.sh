@@ -12,12 +12,13 @@
 #   tools/bench-scaling.sh [--rounds N] [--seed S] [--workers "1 2 4 8 16 32"]
 #                          [--plan-ms "5 20 100"] [--domain-workers "1 2"]
 #                          [--bo-batch Q] [--plan-port PORT|none] [--no-domains]
-#                          [--out PREFIX]
+#                          [--domains "navigation tabletop lunar-lander"] [--out PREFIX]
 #
 # Plan traffic goes on ports of its own from PORT (default 7700; deploy/launch.sh
 # --plan-port: each plan datagram wakes only the process it is for);
 # --plan-port none keeps it on the session URL with everything else.
 #
+# --domains names the real domains measured after the sleeping plans.
 # --bo-batch Q runs every session with BO batches of Q environments; without
 # it cred run takes its default for W workers (BoBatchForWorkers, docs/scaling.md).
 #
@@ -33,6 +34,7 @@ workers="1 2 4 8 16 32"
 plan_ms="5 20 100"
 domain_workers="1 2"
 domains=1
+domain_list="navigation tabletop lunar-lander"
 bo_batch=()
 plan_port=(--plan-port 7700)
 out=$repo/docs/scaling
@@ -42,9 +44,10 @@ while [ $# -gt 0 ]; do
     --rounds) rounds=${2:?}; shift 2 ;;
     --seed) seed=${2:?}; shift 2 ;;
     --workers) workers=${2:?}; shift 2 ;;
-    --plan-ms) plan_ms=${2:?}; shift 2 ;;
+    --plan-ms) plan_ms=${2?}; shift 2 ;;
     --domain-workers) domain_workers=${2:?}; shift 2 ;;
     --no-domains) domains=0; shift ;;
+    --domains) domain_list=${2:?}; shift 2 ;;
     --bo-batch) [[ ${2:-} =~ ^[1-9][0-9]*$ ]] || die "--bo-batch takes a positive integer"
                 bo_batch=(--bo-batch "$2"); shift 2 ;;
     --plan-port) case ${2:-} in
@@ -54,7 +57,7 @@ while [ $# -gt 0 ]; do
                  esac
                  shift 2 ;;
     --out) out=${2:?}; shift 2 ;;
-    -h|--help) sed -n '2,26p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,27p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
 done
@@ -131,7 +134,7 @@ for x in $plan_ms; do
   measure "navigation, $x ms plans" "sleep-$x" "$launch" "$workers"
 done
 if [ $domains = 1 ]; then
-  for domain in navigation tabletop lunar-lander; do
+  for domain in $domain_list; do
     measure "$domain" "$domain" "$repo/deploy/one-host.launch" "$domain_workers" --domain "$domain"
   done
 fi
