@@ -87,6 +87,13 @@ class Domain {
   // length), or empty when the domain has none.
   virtual Eigen::VectorXd user_study_weights() const { return {}; }
 
+  // The β of the Boltzmann likelihood σ(β·wᵀΔΦ) that the belief and the
+  // information gain assume when a session sets none. The likelihood sees
+  // only β·Φ, so this completes the domain's feature units: large enough
+  // that an answer about two plans is informative, small enough that it is
+  // not certain (docs/algorithm.md).
+  virtual double likelihood_beta() const { return 1.0; }
+
   // The unit of each feature, for people reading feature values ("" where a
   // feature has none); empty when the domain does not say.
   virtual std::vector<std::string> feature_units() const { return {}; }

@@ -12,6 +12,7 @@
 #include "domains/lunar_lander/lander_simulator.h"
 #include "domains/lunar_lander/landing_planner.h"
 #include "domains/lunar_lander/lunar_lander_domain.h"
+#include "common/splitmix.h"
 
 namespace cred {
 namespace {
@@ -63,6 +64,38 @@ void BM_Plan(benchmark::State& state) {
 }
 // A multiple of the 16 cases, so every run averages the same plans.
 BENCHMARK(BM_Plan)->Iterations(32)->Unit(benchmark::kMillisecond);
+
+// How far apart plans lie under the likelihood (the figure behind
+// likelihood_beta, as navigation_bench's median_abs_wdphi): 40 plans for
+// seeded random unit w in the default wind and in 4 random wind powers, each
+// consecutive pair scored with a third random unit w; the median |wᵀΔΦ|, and
+// that times the domain's likelihood β.
+void BM_PlanRewardGap(benchmark::State& state) {
+  static const LunarLanderDomain domain{LunarLanderDomain::Options{}};
+  SplitMix64 rng(2);
+  const auto unit = [&rng] {
+    const Eigen::Vector2d w(rng.Normal(), rng.Normal());
+    return Eigen::VectorXd(w.normalized());
+  };
+  std::vector<double> gaps;
+  for (auto _ : state) {
+    for (int i = 0; i < 5; ++i) {
+      Eigen::VectorXd theta = domain.default_theta();
+      if (i > 0) theta[0] = 1.0 + 19.0 * rng.Uniform();
+      const auto env = domain.MakeEnvironment(theta);
+      Eigen::VectorXd previous;
+      for (int j = 0; j < 40; ++j) {
+        const Trajectory t = domain.Plan(*env, unit());
+        if (j > 0) gaps.push_back(std::abs(unit().dot(t.features - previous)));
+        previous = t.features;
+      }
+    }
+  }
+  std::sort(gaps.begin(), gaps.end());
+  state.counters["median_abs_wdphi"] = gaps[gaps.size() / 2];
+  state.counters["times_beta"] = gaps[gaps.size() / 2] * domain.likelihood_beta();
+}
+BENCHMARK(BM_PlanRewardGap)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 // The same 16 cases through the planner alone, counting its work: search
 // rollouts and steps (cheap solver) and full-fidelity replays with their steps.

@@ -336,6 +336,7 @@ bool StudyRunner::RunSession(const Participant& p, const StudyStep& step, int ta
   config.seed = plan_.SessionSeed(p.record.index, task);
   config.generator.method = plan_.conditions[static_cast<size_t>(condition)].method;
   config.generator.seed = config.seed;
+  config.belief.beta = domain.likelihood_beta();
   config.generator.beta = config.belief.beta;
   // The instructed w is the ground truth of the reward correlation; a
   // simulated participant also answers by it.

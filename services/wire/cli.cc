@@ -156,7 +156,8 @@ void AddSessionFlags(CLI::App& app, SessionFlags* f) {
       ->check(CLI::Range(2, 512));
   app.add_option("--beta", f->beta,
                  "Rationality β of the Boltzmann likelihood the belief and the information gain "
-                 "assume (default 1)")
+                 "assume (default: the domain's, Domain::likelihood_beta: 3 on lunar-lander, 1 on "
+                 "navigation and tabletop)")
       ->check(CLI::PositiveNumber);
   app.add_option("--evaluations", f->evaluations,
                  "Environments evaluated per round by BO / randomisation (default 30)")
@@ -164,8 +165,9 @@ void AddSessionFlags(CLI::App& app, SessionFlags* f) {
   app.add_option("--bo-batch", f->bo_batch,
                  "Environments Bayesian optimisation proposes and plans together per step after "
                  "its 5 random ones (kriging believer); 1 is the paper's sequential BO. "
-                 "0 (default): cred run takes the smallest q >= workers / M whose q x M plans "
-                 "share evenly among its workers, at most 16 (1 for 2 workers, 8 for 16, 16 for 32); "
+                 "0 (default): cred run and cred study take the smallest q >= 8 and >= "
+                 "workers / M whose q x M plans share evenly among their workers, at most 16 "
+                 "(8 for 1, 2, 4 or 16 workers, 9 for 3, 16 for 32); "
                  "cred-experiment takes 1. The session config stores the q used")
       ->check(CLI::Range(0, 1000));
 }
@@ -185,7 +187,7 @@ SessionConfig SessionConfigFromFlags(const SessionFlags& f, const nlohmann::json
   if (f.evaluations > 0) c.generator.environment_evaluations = f.evaluations;
   if (f.bo_batch > 0) c.generator.bo_batch = std::min(f.bo_batch, c.generator.environment_evaluations);
   if (f.samples > 0) c.belief.num_samples = f.samples;
-  if (f.beta > 0) c.belief.beta = f.beta;
+  c.belief.beta = f.beta > 0 ? f.beta : domain.likelihood_beta();
   c.generator.beta = c.belief.beta;
   if (f.user == "terminal" || f.user == "web") {
     c.user.kind = f.user == "web" ? UserConfig::Kind::kWeb : UserConfig::Kind::kTerminal;

@@ -56,7 +56,7 @@ struct SessionFlags {
   int diverse = 0;                  // M; 0: default
   int evaluations = 0;              // environments per round; 0: default
   int bo_batch = 0;                 // BO's q; 0: the tool decides (cred run: BoBatchForWorkers)
-  double beta = 0.0;                // the belief's likelihood β; 0: default
+  double beta = 0.0;                // the belief's likelihood β; 0: the domain's (Domain::likelihood_beta)
 };
 void AddSessionFlags(CLI::App& app, SessionFlags* flags);
 // The full session config; resolves the simulated user's w on `domain`.

@@ -103,5 +103,27 @@ TEST(SessionConfigFromFlags, DefaultSessionIdsAreUnique) {
   EXPECT_EQ(SessionConfigFromFlags(flags, config, *domain).session_id, "given");
 }
 
+// Without --beta the belief and the information gain take the domain's
+// likelihood β (Lunar Lander's features are the coarser); --beta overrides it.
+TEST(SessionConfigFromFlags, TheLikelihoodBetaIsTheDomainsUnlessGiven) {
+  for (const auto& [name, beta] : std::vector<std::pair<std::string, double>>{
+           {"navigation", 1.0}, {"lunar-lander", 3.0}}) {
+    SCOPED_TRACE(name);
+    const nlohmann::json config = {{"name", name}};
+    const auto domain = MakeDomain(config);
+    EXPECT_EQ(domain->likelihood_beta(), beta);
+    SessionFlags flags;
+    SessionConfig c = SessionConfigFromFlags(flags, config, *domain);
+    EXPECT_EQ(c.belief.beta, beta);
+    EXPECT_EQ(c.generator.beta, beta);
+    // Stored in the session config, so a later default cannot change a replay.
+    EXPECT_EQ(SessionConfig::FromJson(c.ToJson()).belief.beta, beta);
+    flags.beta = 0.5;
+    c = SessionConfigFromFlags(flags, config, *domain);
+    EXPECT_EQ(c.belief.beta, 0.5);
+    EXPECT_EQ(c.generator.beta, 0.5);
+  }
+}
+
 }  // namespace
 }  // namespace cred
