@@ -255,7 +255,6 @@ TEST(BoBatchForWorkersTest, FillsTheWorkersWithEvenShares) {
   }
   o.environment_evaluations = 3;  // never more than a round evaluates
   EXPECT_EQ(BoBatchForWorkers(16, o), 3);
-  o.environment_evaluations = 30;
   o.environment_evaluations = 12;  // no q in [8, 12] shares 10 plans each among 7
   EXPECT_EQ(BoBatchForWorkers(7, o), 12);
   o.environment_evaluations = 30;

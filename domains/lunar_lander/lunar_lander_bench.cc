@@ -1,5 +1,6 @@
-// Lunar Lander speed: simulator steps per second, planner time per (θ, w) and
-// the work a plan does (search rollouts and steps, replays).
+// Lunar Lander speed: simulator steps per second, planner time per (θ, w),
+// the work a plan does (search rollouts and steps, replays); and how far
+// apart plans lie under the likelihood.
 // Targets on the 2-core development machine: ≥ 50,000 steps/s, ≤ 100 ms per plan.
 
 #include <benchmark/benchmark.h>
@@ -65,8 +66,8 @@ void BM_Plan(benchmark::State& state) {
 // A multiple of the 16 cases, so every run averages the same plans.
 BENCHMARK(BM_Plan)->Iterations(32)->Unit(benchmark::kMillisecond);
 
-// How far apart plans lie under the likelihood (the figure behind
-// likelihood_beta, as navigation_bench's median_abs_wdphi): 40 plans for
+// How far apart plans lie under the likelihood, which likelihood_beta
+// scales (as navigation_bench's median_abs_wdphi): 40 plans for
 // seeded random unit w in the default wind and in 4 random wind powers, each
 // consecutive pair scored with a third random unit w; the median |wᵀΔΦ|, and
 // that times the domain's likelihood β.
