@@ -18,7 +18,8 @@
 # --plan-port: each plan datagram wakes only the process it is for);
 # --plan-port none keeps it on the session URL with everything else.
 #
-# --domains names the real domains measured after the sleeping plans.
+# --domains names the real domains measured after the sleeping plans;
+# --plan-ms "" measures the real domains alone.
 # --bo-batch Q runs every session with BO batches of Q environments; without
 # it cred run takes its default for W workers (BoBatchForWorkers, docs/scaling.md).
 #
@@ -57,7 +58,7 @@ while [ $# -gt 0 ]; do
                  esac
                  shift 2 ;;
     --out) out=${2:?}; shift 2 ;;
-    -h|--help) sed -n '2,27p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,28p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
 done
