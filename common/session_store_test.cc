@@ -67,7 +67,7 @@ RoundRecord Round(int round, const std::string& session = "s1") {
   r.info_gain = 0.6931 / (round + 1);
   r.answer = round % 2 == 0 ? 1 : -1;
   r.belief_mean = Eigen::Vector3d(-0.3, 0.01 * round, 0.2);
-  if (round % 3 != 0) r.accuracy = 0.5 + 0.01 * round;
+  if (round % 3 != 0) r.accuracy = 0.5 + 0.01 * (round % 50);  // a correlation, for any round
   r.wall_ms = 1500.5 + round;
   r.generation_ms = 900.25;
   r.environments_evaluated = 30;
@@ -647,6 +647,10 @@ TEST(SessionStoreCrashTest, KilledWriterLeavesOnlyCompleteRounds) {
             if (write(ready[1], "x", 1) != 1) _exit(3);
           }
         }
+      } catch (const std::exception& e) {
+        // Said here, since the parent only sees the exit status.
+        std::fprintf(stderr, "the writer failed: %s\n", e.what());
+        _exit(2);
       } catch (...) {
         _exit(2);
       }
