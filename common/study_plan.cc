@@ -75,6 +75,11 @@ StudyPlan StudyPlan::FromJson(const json& j) {
     where = "queries_per_condition";
     plan.queries_per_condition =
         GetInteger<int>(j.at("queries_per_condition"), "queries_per_condition");
+    where = "environment_evaluations";
+    if (j.contains("environment_evaluations")) {
+      plan.environment_evaluations =
+          GetInteger<int>(j.at("environment_evaluations"), "environment_evaluations");
+    }
     where = "consent";
     plan.consent = j.value("consent", plan.consent);
     where = "counterbalancing";
@@ -134,6 +139,9 @@ StudyPlan StudyPlan::FromJson(const json& j) {
   CRED_CHECK_ARG(plan.queries_per_condition >= 1 && plan.queries_per_condition <= 1000,
                  "study plan: queries_per_condition must be in 1..1000, got "
                      << plan.queries_per_condition);
+  CRED_CHECK_ARG(plan.environment_evaluations >= 1 && plan.environment_evaluations <= 1000,
+                 "study plan: environment_evaluations must be in 1..1000, got "
+                     << plan.environment_evaluations);
   CRED_CHECK_ARG(!plan.tasks.empty(), "study plan: it needs at least one task");
   CRED_CHECK_ARG(!plan.conditions.empty(), "study plan: it needs at least one condition");
   std::set<std::string> names;
@@ -208,15 +216,21 @@ json StudyPlan::ToJson() const {
                                    {"low_label", q.low_label},
                                    {"high_label", q.high_label}});
   }
-  return {{"name", name},
-          {"participants", participants},
-          {"seed", seed},
-          {"consent", consent},
-          {"queries_per_condition", queries_per_condition},
-          {"counterbalancing", CounterbalancingName(counterbalancing)},
-          {"tasks", tasks_json},
-          {"conditions", conditions_json},
-          {"questionnaires", questionnaires_json}};
+  json j = {{"name", name},
+            {"participants", participants},
+            {"seed", seed},
+            {"consent", consent},
+            {"queries_per_condition", queries_per_condition},
+            {"counterbalancing", CounterbalancingName(counterbalancing)},
+            {"tasks", tasks_json},
+            {"conditions", conditions_json},
+            {"questionnaires", questionnaires_json}};
+  // Only when it is not the default: a study stored before the key existed
+  // has the same text, so it still resumes with its plan (StudyStore).
+  if (environment_evaluations != StudyPlan{}.environment_evaluations) {
+    j["environment_evaluations"] = environment_evaluations;
+  }
+  return j;
 }
 
 std::vector<int> StudyPlan::ConditionOrder(int participant, int task) const {

@@ -86,6 +86,11 @@ struct StudyPlan {
       "you will answer a few questions about it. Your answers are stored without your name. "
       "You may stop at any time.";
   int queries_per_condition = 6;  // the rounds of each condition's session
+  // Environments θ each query evaluates, the budget of every method
+  // (QueryGenerator::Options::environment_evaluations); the paper's 30 unless
+  // the plan says otherwise (a pilot or a test may ask for fewer, so that a
+  // query is ready sooner).
+  int environment_evaluations = 30;
   Counterbalancing counterbalancing = Counterbalancing::kLatinSquare;
   std::vector<StudyTask> tasks;              // done in this order
   std::vector<StudyCondition> conditions;    // counterbalanced within each task

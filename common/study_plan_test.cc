@@ -86,6 +86,19 @@ TEST(StudyPlanTest, ThePapersPlanReadsAsThePapersDesign) {
   // It round-trips through JSON.
   const StudyPlan again = StudyPlan::FromJson(plan.ToJson());
   EXPECT_EQ(again.ToJson(), plan.ToJson());
+  // The paper's 30 environments a query; the key is written only when a plan
+  // sets another number, so a study stored before it existed keeps its text.
+  EXPECT_EQ(plan.environment_evaluations, 30);
+  EXPECT_FALSE(plan.ToJson().contains("environment_evaluations"));
+}
+
+TEST(StudyPlanTest, APlanMaySetTheEnvironmentsEachQueryEvaluates) {
+  nlohmann::json j = StudyPlan::Load(kPaperPlan).ToJson();
+  j["environment_evaluations"] = 10;
+  const StudyPlan plan = StudyPlan::FromJson(j);
+  EXPECT_EQ(plan.environment_evaluations, 10);
+  EXPECT_EQ(plan.ToJson().at("environment_evaluations"), 10);
+  EXPECT_EQ(StudyPlan::FromJson(plan.ToJson()).environment_evaluations, 10);
 }
 
 TEST(StudyPlanTest, ConditionOrdersAreCounterbalanced) {
@@ -166,6 +179,12 @@ TEST(StudyPlanTest, BadPlansAreRefusedNamingWhatIsWrong) {
   j = good;
   j["tasks"] = nlohmann::json::array();
   expect_error(j, "at least one task");
+  j = good;
+  j["environment_evaluations"] = 0;
+  expect_error(j, "environment_evaluations");
+  j = good;
+  j["environment_evaluations"] = "many";
+  expect_error(j, "environment_evaluations");
 
   const testing::TempDir dir("cred_study_plan_test");
   EXPECT_THROW(StudyPlan::Load(dir.File("missing.json")), InvalidArgument);

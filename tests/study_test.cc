@@ -17,6 +17,8 @@
 #include <string>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "common/study_store.h"
 #include "tests/browser.h"
 
@@ -190,6 +192,9 @@ TEST_F(StudyTest, ThreePeopleTakeTheWholeStudyInChromium) {
         EXPECT_EQ(rounds[1].answer, -1);
         EXPECT_EQ(rounds[0].answer_source, "web");
         EXPECT_TRUE(rounds[1].accuracy.has_value());  // against the instructed w
+        // The plan's 10 environments a query, not the default 30.
+        EXPECT_EQ(nlohmann::json::parse(session->config_json)["generator"]["environment_evaluations"], 10);
+        if (step.condition == "CRED") EXPECT_EQ(rounds[0].environments_evaluated, 10) << step.session_id;
       }
       if (step.kind == StudyStepPlan::Kind::kQuestionnaire) {
         std::vector<int> stored;

@@ -353,6 +353,7 @@ bool StudyRunner::RunSession(const Participant& p, const StudyStep& step, int ta
   const int workers = options_.workers > 0
                           ? options_.workers
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  config.generator.environment_evaluations = plan_.environment_evaluations;
   config.generator.bo_batch = BoBatchForWorkers(workers, config.generator);
   config.Validate();
 
