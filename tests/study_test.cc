@@ -194,7 +194,9 @@ TEST_F(StudyTest, ThreePeopleTakeTheWholeStudyInChromium) {
         EXPECT_TRUE(rounds[1].accuracy.has_value());  // against the instructed w
         // The plan's 10 environments a query, not the default 30.
         EXPECT_EQ(nlohmann::json::parse(session->config_json)["generator"]["environment_evaluations"], 10);
-        if (step.condition == "CRED") EXPECT_EQ(rounds[0].environments_evaluated, 10) << step.session_id;
+        if (step.condition == "CRED") {
+          EXPECT_EQ(rounds[0].environments_evaluated, 10) << step.session_id;
+        }
       }
       if (step.kind == StudyStepPlan::Kind::kQuestionnaire) {
         std::vector<int> stored;

@@ -291,6 +291,7 @@ void WebPage::NewSession() {
   phase_ = Phase::kWaiting;
   query_.reset();
   answer_.reset();
+  previous_answer_.reset();
   ++session_;
   end_message_.clear();
   waiting_since_ = std::chrono::steady_clock::now();
@@ -316,6 +317,7 @@ void WebPage::Show(WebQuery q) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (phase_ == Phase::kEnded) return;
   if (query_ && query_->round == q.round && answer_) return;  // a re-sent query, answered
+  if (query_ && query_->round != q.round) previous_answer_ = answer_;
   query_ = std::move(q);
   answer_.reset();
   phase_ = Phase::kQuery;
@@ -491,11 +493,19 @@ HttpReply WebPage::TakeAnswer(const std::string& body) {
       (!request["session"].is_number_integer() || request["session"].get<int64_t>() != session_)) {
     return refuse(409, "that answer was for an earlier session; reload the page");
   }
+  const int sign = choice == "A" ? 1 : -1;
   if (round != query_->round) {
+    if (previous_answer_ && previous_answer_->round == round) {
+      // The round just closed: the same answer again (a retry whose reply was
+      // lost) is acknowledged; another says which answer it had.
+      if (previous_answer_->choice == sign) return Json(200, {{"accepted", true}, {"repeat", true}});
+      return refuse(409, "round " + std::to_string(round) + " was already answered " +
+                             (previous_answer_->choice > 0 ? "A" : "B") + " (the open round is " +
+                             std::to_string(query_->round) + ")");
+    }
     return refuse(409, "round " + std::to_string(round) + " is not open (the open round is " +
                            std::to_string(query_->round) + "); reload the page");
   }
-  const int sign = choice == "A" ? 1 : -1;
   if (answer_) {
     if (answer_->choice == sign) {
       return Json(200, {{"accepted", true}, {"repeat", true}});  // idempotent

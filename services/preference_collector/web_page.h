@@ -145,6 +145,9 @@ class WebPage {
   Phase phase_ = Phase::kWaiting;
   std::optional<WebQuery> query_;           // the open (or last) round
   std::optional<WebAnswer> answer_;         // the answer to query_, once given
+  // The answer to the round before query_: a second tab's or a retried
+  // answer to it can arrive after the next round has opened.
+  std::optional<WebAnswer> previous_answer_;
   int session_ = 0;                         // NewSession's count
   std::optional<WebStep> step_;             // the open (or last) study step
   std::optional<WebStepAnswer> step_answer_;  // the answer to step_, once given

@@ -61,6 +61,20 @@ TEST(WebPageTest, ShowsTheOpenRoundAndTakesItsAnswerOnce) {
   EXPECT_EQ(answer->choice, -1);
   EXPECT_DOUBLE_EQ(answer->response_ms, 1234.5);
   EXPECT_EQ(State(page)["phase"], "waiting");
+
+  // The next round opens before another tab's answer to round 2 arrives: the
+  // same answer is acknowledged, another is told round 2's answer, an older
+  // round is not open.
+  page.Show(Query(3));
+  const HttpReply late_same = Answer(page, 2, "B");
+  EXPECT_EQ(late_same.status, 200);
+  EXPECT_EQ(json::parse(late_same.body)["repeat"], true);
+  const HttpReply late_other = Answer(page, 2, "A");
+  EXPECT_EQ(late_other.status, 409);
+  EXPECT_THAT(late_other.body, HasSubstr("round 2 was already answered B (the open round is 3)"));
+  EXPECT_THAT(Answer(page, 1, "B").body, HasSubstr("round 1 is not open"));
+  EXPECT_FALSE(page.WaitForAnswer(3, std::chrono::milliseconds(0)).has_value());
+  EXPECT_EQ(State(page)["round"], 3);
 }
 
 TEST(WebPageTest, RenderedPicturesFollowTheDrawings) {
