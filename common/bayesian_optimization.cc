@@ -150,7 +150,7 @@ std::vector<Eigen::VectorXd> BayesianOptimizer::SuggestBatch(
     }
     const bool more = j + 1 < q;
     if (surrogate == nullptr) {
-      batch.push_back(GuidedSuggest(more ? &surrogate : nullptr));
+      batch.push_back(GuidedSuggest(more ? &surrogate : nullptr, q - j - 1));  // room for the beliefs to come
     } else {
       batch.push_back(BelievedSuggest(*surrogate));
     }
@@ -180,7 +180,7 @@ Eigen::VectorXd BayesianOptimizer::ToUnit(const Eigen::VectorXd& theta) const {
   return ((theta - lower_).array() / (upper_ - lower_).array()).matrix();
 }
 
-Eigen::VectorXd BayesianOptimizer::GuidedSuggest(std::unique_ptr<Surrogate>* keep) {
+Eigen::VectorXd BayesianOptimizer::GuidedSuggest(std::unique_ptr<Surrogate>* keep, int beliefs) {
   const int n = num_observations();
   Eigen::MatrixXd X_unit(n, dimension());
   Eigen::VectorXd y(n);
@@ -219,7 +219,7 @@ Eigen::VectorXd BayesianOptimizer::GuidedSuggest(std::unique_ptr<Surrogate>* kee
   join();
   rng_ = drawn;
   if (keep != nullptr) {
-    surrogate->candidates = surrogate->gp.Track(candidates);
+    surrogate->candidates = surrogate->gp.Track(candidates, beliefs);
   } else {  // nothing to believe later: the predictions alone
     surrogate->candidates.prediction = surrogate->gp.Predict(candidates);
     surrogate->candidates.points = std::move(candidates);

@@ -134,8 +134,9 @@ class BayesianOptimizer {
   Eigen::VectorXd MaximizeAcquisition(const Surrogate& surrogate);
   Eigen::VectorXd Fallback(const std::string& reason);
   // A guided suggestion from a new fit. With `keep` not null and the fit
-  // successful, *keep receives the surrogate (else it is left empty).
-  Eigen::VectorXd GuidedSuggest(std::unique_ptr<Surrogate>* keep);
+  // successful, *keep receives the surrogate (else it is left empty), with
+  // room for `beliefs` beliefs at its candidates.
+  Eigen::VectorXd GuidedSuggest(std::unique_ptr<Surrogate>* keep, int beliefs = 0);
   // A guided suggestion from a batch's believing surrogate.
   Eigen::VectorXd BelievedSuggest(const Surrogate& surrogate);
   Eigen::VectorXd ToUnit(const Eigen::VectorXd& theta) const;

@@ -349,7 +349,7 @@ void GaussianProcess::PredictBlock(const Eigen::MatrixXd& Xq, Eigen::Index start
   cholesky_.matrixU().solveInPlace<Eigen::OnTheRight>(Kq);
   prediction->std.segment(start, rows) =
       ((1.0 - Kq.rowwise().squaredNorm().array()).max(0.0).sqrt() * y_scale_).matrix();
-  if (whitened != nullptr) whitened->middleRows(start, rows) = Kq;
+  if (whitened != nullptr) whitened->block(start, 0, rows, n) = Kq;
 }
 
 GaussianProcess::Prediction GaussianProcess::Predict(
@@ -370,7 +370,8 @@ GaussianProcess::Prediction GaussianProcess::PredictInto(const Eigen::MatrixXd& 
   Prediction prediction;
   prediction.mean.resize(m);
   prediction.std.resize(m);
-  if (whitened != nullptr) whitened->resize(m, n);
+  // Kept when it has the rows and at least n columns (Track's spare room).
+  if (whitened != nullptr && (whitened->rows() != m || whitened->cols() < n)) whitened->resize(m, n);
   // Blocks of queries keep the m×n temporaries small enough to be reused from
   // the heap and stay in cache; fresh multi-megabyte buffers cost more in page
   // faults than the arithmetic. Blocks are split among threads whole, so each
@@ -431,11 +432,15 @@ GaussianProcess::PointPrediction GaussianProcess::PredictWithGradient(
   return out;
 }
 
-GaussianProcess::TrackedPrediction GaussianProcess::Track(const Eigen::MatrixXd& Xq) const {
+GaussianProcess::TrackedPrediction GaussianProcess::Track(const Eigen::MatrixXd& Xq, int beliefs) const {
+  CRED_CHECK_ARG(beliefs >= 0, "beliefs = " << beliefs << " must be >= 0");
   TrackedPrediction tracked;
-  tracked.prediction = PredictInto(Xq, &tracked.whitened);
+  tracked.whitened_storage.resize(Xq.rows(), X_.rows() + beliefs);
+  tracked.prediction = PredictInto(Xq, &tracked.whitened_storage);
+  tracked.whitened_columns = X_.rows();
   tracked.points = Xq;
-  tracked.variance = (1.0 - tracked.whitened.rowwise().squaredNorm().array()).max(0.0).matrix();
+  tracked.scaled_points = ScaleInputs(Xq, length_scales_);
+  tracked.variance = (1.0 - tracked.whitened().rowwise().squaredNorm().array()).max(0.0).matrix();
   return tracked;
 }
 
@@ -445,9 +450,12 @@ double GaussianProcess::Believe(const Eigen::VectorXd& x, TrackedPrediction* tra
                                                               << X_.cols() << " inputs");
   CRED_CHECK_ARG(x.allFinite(), "believed point has a non-finite entry");
   if (tracked != nullptr) {
-    CRED_CHECK_ARG(tracked->whitened.cols() == X_.rows() && tracked->points.cols() == X_.cols() &&
-                       tracked->whitened.rows() == tracked->points.rows(),
-                   "the tracked prediction is not of this GP's data (" << tracked->whitened.cols()
+    CRED_CHECK_ARG(tracked->whitened_columns == X_.rows() && tracked->points.cols() == X_.cols() &&
+                       tracked->whitened_storage.rows() == tracked->points.rows() &&
+                       tracked->whitened_storage.cols() >= tracked->whitened_columns &&
+                       tracked->scaled_points.rows() == tracked->points.rows() &&
+                       tracked->scaled_points.cols() == X_.cols(),
+                   "the tracked prediction is not of this GP's data (" << tracked->whitened_columns
                                                                        << " columns, " << X_.rows()
                                                                        << " observations)");
   }
@@ -480,14 +488,17 @@ double GaussianProcess::Believe(const Eigen::VectorXd& x, TrackedPrediction* tra
   const double believed_original = y_mean_ + y_scale_ * believed;
   if (tracked == nullptr) return believed_original;
   const Eigen::Index m = tracked->points.rows();
-  const Eigen::MatrixXd Q = ScaleInputs(tracked->points, length_scales_);
+  const Eigen::MatrixXd& Q = tracked->scaled_points;  // the length scales are kept
   Eigen::VectorXd w(m);
   for (Eigen::Index i = 0; i < m; ++i) w[i] = Matern52((Q.row(i) - xs).norm());
   // The new whitened column: (k(x_i, x) − row_i · v) / l. The mean is
   // unchanged (the believed value is the mean); the variance loses w².
-  w = (w - tracked->whitened * v) / std::sqrt(l2);
-  tracked->whitened.conservativeResize(Eigen::NoChange, n + 1);
-  tracked->whitened.col(n) = w;
+  w = (w - tracked->whitened() * v) / std::sqrt(l2);
+  if (tracked->whitened_storage.cols() <= n) {  // no room left: double it
+    tracked->whitened_storage.conservativeResize(Eigen::NoChange, 2 * (n + 1));
+  }
+  tracked->whitened_storage.col(n) = w;
+  tracked->whitened_columns = n + 1;
   tracked->variance = (tracked->variance - w.cwiseAbs2()).cwiseMax(0.0);
   tracked->prediction.std = tracked->variance.cwiseSqrt() * y_scale_;
   return believed_original;

@@ -118,10 +118,18 @@ class GaussianProcess {
     Eigen::MatrixXd points;    // m × d, the query points
     Prediction prediction;     // at them
     Eigen::VectorXd variance;  // of f in normalised-y units
-    Eigen::MatrixXd whitened;  // m × n: row i is (L⁻¹ k(X, x_i))ᵀ, L the Cholesky factor
+    // m × n: row i is (L⁻¹ k(X, x_i))ᵀ, L the Cholesky factor.
+    auto whitened() const { return whitened_storage.leftCols(whitened_columns); }
+    // Believe's state: the whitened columns with room for more (a belief
+    // adds one; copying the m × n block each time cost more than the
+    // arithmetic), and the points with column j divided by l_j.
+    Eigen::MatrixXd whitened_storage;
+    Eigen::Index whitened_columns = 0;
+    Eigen::MatrixXd scaled_points;
   };
-  // Predict at the rows of Xq, keeping what Believe needs to update them.
-  TrackedPrediction Track(const Eigen::MatrixXd& Xq) const;
+  // Predict at the rows of Xq, keeping what Believe needs to update them;
+  // `beliefs` is how many Believe calls to make room for (more still work).
+  TrackedPrediction Track(const Eigen::MatrixXd& Xq, int beliefs = 0) const;
 
   // The kriging believer's step (Ginsbourger, Le Riche & Carraro 2010): adds
   // x to the data with the posterior mean at x as its value, keeping the

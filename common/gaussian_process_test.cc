@@ -169,12 +169,20 @@ TEST(GaussianProcessTest, BelievingAPointIsConditioningOnItsMean) {
     GaussianProcess::TrackedPrediction tracked = gp.Track(Xq);
     EXPECT_EQ(tracked.prediction.mean, before.mean);
     EXPECT_EQ(tracked.prediction.std, before.std);
+    // Room made for 2 of the 4 beliefs: the same values to the bit, kept in
+    // place and then grown.
+    GaussianProcess twin = gp;
+    GaussianProcess::TrackedPrediction roomy = twin.Track(Xq, 2);
+    EXPECT_EQ(roomy.whitened(), tracked.whitened());
     Eigen::MatrixXd X_all = X;
     Eigen::VectorXd y_all = y;
     for (int b = 0; b < beliefs.rows(); ++b) {
       const Eigen::VectorXd x = beliefs.row(b).transpose();
       const double mean_at_x = gp.Predict(x.transpose()).mean[0];
       EXPECT_NEAR(gp.Believe(x, &tracked), mean_at_x, 1e-12 * std::max(1.0, std::abs(mean_at_x)));
+      twin.Believe(x, &roomy);
+      EXPECT_EQ(roomy.whitened(), tracked.whitened()) << "belief " << b;
+      EXPECT_EQ(roomy.prediction.std, tracked.prediction.std) << "belief " << b;
       EXPECT_EQ(gp.num_observations(), X.rows() + b + 1);
       X_all.conservativeResize(X_all.rows() + 1, Eigen::NoChange);
       X_all.row(X_all.rows() - 1) = x.transpose();
@@ -187,7 +195,7 @@ TEST(GaussianProcessTest, BelievingAPointIsConditioningOnItsMean) {
       const GaussianProcess::TrackedPrediction fresh = gp.Track(Xq);
       EXPECT_LT((tracked.prediction.mean - fresh.prediction.mean).cwiseAbs().maxCoeff(), 1e-9);
       EXPECT_LT((tracked.prediction.std - fresh.prediction.std).cwiseAbs().maxCoeff(), 1e-9) << "belief " << b;
-      EXPECT_LT((tracked.whitened - fresh.whitened).cwiseAbs().maxCoeff(), 1e-9) << "belief " << b;
+      EXPECT_LT((tracked.whitened() - fresh.whitened()).cwiseAbs().maxCoeff(), 1e-9) << "belief " << b;
       if (!normalize) {
         GaussianProcess conditioned(options);
         conditioned.Condition(X_all, y_all, gp.length_scales());
