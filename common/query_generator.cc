@@ -353,9 +353,9 @@ int BoBatchForWorkers(int workers, const QueryGenerator::Options& options) {
   const int q_max = std::max(1, std::min(kMaxDefaultBoBatch, options.environment_evaluations));
   // A step of q environments takes ceil(q·M / W) plan times (the plans are
   // shared evenly, SplitPlanJobsEvenly), with no worker idle when W divides
-  // q·M. Fewer, larger steps also mean fewer message round trips and GP fits
-  // a round, which is what short plans are bound by: hence the floor.
-  for (int q = std::min(q_max, std::max(kMinDefaultBoBatch, (w + m - 1) / m)); q <= q_max; ++q) {
+  // q·M. Fewer, larger steps also mean fewer message round trips, GP fits and
+  // waits for a batch's last plans a round: hence the floor, and q >= W.
+  for (int q = std::min(q_max, std::max(kMinDefaultBoBatch, w)); q <= q_max; ++q) {
     if (q * m % w == 0) return q;
   }
   return q_max;

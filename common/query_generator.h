@@ -120,14 +120,18 @@ class QueryGenerator {
 };
 
 // The default batch size for `workers` planner workers: the smallest q of
-// at least kMinDefaultBoBatch and ceil(W / M) whose q × M plans share evenly
-// among the W workers (W divides q × M), or kMaxDefaultBoBatch when no q up
-// to it does; never more than the environments evaluated. With M = 10: 8 for
-// 1, 2, 4, 5, 8, 10 or 16 workers, 9 for 3 or 6, 16 for 32. The floor: a
-// step of few short plans is bound by its message round trip and the GP fit
-// of its first point, and batches of 8 (and 16) kept CRED's accuracy on
-// navigation and tabletop (docs/scaling.md). cred run's and cred study's
-// default; cred-experiment keeps the paper's q = 1.
+// at least kMinDefaultBoBatch and at least W (up to kMaxDefaultBoBatch)
+// whose q × M plans share evenly among the W workers (W divides q × M), or
+// kMaxDefaultBoBatch when no q up to it does; never more than the
+// environments evaluated. With M = 10: 8 for 1, 2, 4, 5 or 8 workers, 9 for 3
+// or 6, 10 for 10, 16 for 16 and 32. The floor: a step of few short plans is
+// bound by its message round trip and the GP fit of its first point. At
+// least W: each step gives every worker M plans or more, so fewer steps pay
+// the designer's work that cannot overlap the plans (at W = 16 with 20 ms
+// plans, q = 16 gave efficiency 0.885 against q = 8's 0.858). Batches of 8
+// and 16 kept CRED's accuracy on navigation and tabletop (docs/scaling.md).
+// cred run's and cred study's default; cred-experiment keeps the paper's
+// q = 1.
 constexpr int kMinDefaultBoBatch = 8;
 constexpr int kMaxDefaultBoBatch = 16;
 int BoBatchForWorkers(int workers, const QueryGenerator::Options& options);

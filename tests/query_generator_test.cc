@@ -245,11 +245,12 @@ TEST(QueryGeneratorOptionsTest, RejectsBadOptions) {
 
 TEST(BoBatchForWorkersTest, FillsTheWorkersWithEvenShares) {
   QueryGenerator::Options o;  // M = 10, 30 environments
-  // At least 8, and q × M plans must share evenly: 9 at W = 3 gives every
-  // worker 30, 16 at W = 32 every worker 5; 14 at W = 7.
+  // At least 8 and at least W (up to 16), and q × M plans must share evenly:
+  // 9 at W = 3 gives every worker 30, 16 at W = 16 every worker 10 and at
+  // W = 32 every worker 5; 14 at W = 7; none at W = 64, so 16.
   const std::vector<std::pair<int, int>> expected = {
-      {1, 8}, {2, 8}, {3, 9}, {4, 8}, {5, 8}, {6, 9}, {7, 14}, {8, 8}, {10, 8}, {12, 12},
-      {16, 8}, {32, 16}, {64, 16}, {0, 8}};
+      {1, 8}, {2, 8}, {3, 9}, {4, 8}, {5, 8}, {6, 9}, {7, 14}, {8, 8}, {10, 10}, {12, 12},
+      {16, 16}, {20, 16}, {24, 16}, {32, 16}, {64, 16}, {0, 8}};
   for (const auto& [workers, q] : expected) {
     EXPECT_EQ(BoBatchForWorkers(workers, o), q) << workers << " workers";
   }
@@ -259,9 +260,11 @@ TEST(BoBatchForWorkersTest, FillsTheWorkersWithEvenShares) {
   EXPECT_EQ(BoBatchForWorkers(7, o), 12);
   o.environment_evaluations = 30;
   o.num_diverse_weights = 16;
-  EXPECT_EQ(BoBatchForWorkers(16, o), 8);
-  EXPECT_EQ(BoBatchForWorkers(32, o), 8);
+  EXPECT_EQ(BoBatchForWorkers(4, o), 8);
+  EXPECT_EQ(BoBatchForWorkers(16, o), 16);
+  EXPECT_EQ(BoBatchForWorkers(32, o), 16);
   EXPECT_EQ(BoBatchForWorkers(3, o), 9);
+  EXPECT_EQ(BoBatchForWorkers(12, o), 12);  // 192 plans, 16 each
 }
 
 }  // namespace

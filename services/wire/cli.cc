@@ -166,8 +166,8 @@ void AddSessionFlags(CLI::App& app, SessionFlags* f) {
                  "Environments Bayesian optimisation proposes and plans together per step after "
                  "its 5 random ones (kriging believer); 1 is the paper's sequential BO. "
                  "0 (default): cred run and cred study take the smallest q >= 8 and >= "
-                 "workers / M whose q x M plans share evenly among their workers, at most 16 "
-                 "(8 for 1, 2, 4 or 16 workers, 9 for 3, 16 for 32); "
+                 "the workers (up to 16) whose q x M plans share evenly among their workers, "
+                 "at most 16 (8 for 1, 2, 4 or 8 workers, 9 for 3, 16 for 16 and 32); "
                  "cred-experiment takes 1. The session config stores the q used")
       ->check(CLI::Range(0, 1000));
 }
