@@ -179,12 +179,11 @@ TEST(StudyPlanTest, BadPlansAreRefusedNamingWhatIsWrong) {
   j = good;
   j["tasks"] = nlohmann::json::array();
   expect_error(j, "at least one task");
-  j = good;
-  j["environment_evaluations"] = 0;
-  expect_error(j, "environment_evaluations");
-  j = good;
-  j["environment_evaluations"] = "many";
-  expect_error(j, "environment_evaluations");
+  for (const nlohmann::json& bad : {nlohmann::json(0), nlohmann::json(1001), nlohmann::json("many")}) {
+    j = good;
+    j["environment_evaluations"] = bad;
+    expect_error(j, "environment_evaluations");
+  }
 
   const testing::TempDir dir("cred_study_plan_test");
   EXPECT_THROW(StudyPlan::Load(dir.File("missing.json")), InvalidArgument);
