@@ -7,7 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include <thread>
+#include <optional>
 #include <vector>
 
 #include "common/check.h"
@@ -188,35 +188,35 @@ Eigen::VectorXd BayesianOptimizer::GuidedSuggest(std::unique_ptr<Surrogate>* kee
     X_unit.row(i) = ToUnit(observations_[i].theta).transpose();
     y[i] = observations_[i].value;
   }
+  std::optional<Prepared> prepared = std::move(prepared_);
+  prepared_.reset();
+  if (prepared && !(prepared->from == rng_)) prepared.reset();  // drawn from another state
   GaussianProcess::Options gp_options = options_.gp;
-  gp_options.seed = rng_();
+  gp_options.seed = prepared ? prepared->gp_seed : rng_();
+  if (prepared) rng_ = prepared->after_seed;
   gp_options.num_threads = options_.num_threads;
   auto surrogate = std::make_unique<Surrogate>(Surrogate{GaussianProcess(gp_options), {}});
   // The acquisition's random candidates do not depend on the fit: drawn
-  // meanwhile on another thread, from a copy of the generator that replaces
-  // it once the fit has succeeded (a failed fit's fallback draws from where
-  // the generator was, as if no candidates had been drawn).
-  std::mt19937_64 drawn = rng_;
+  // meanwhile on a pool thread (unless prepared), from a copy of the
+  // generator that replaces it once the fit has succeeded (a failed fit's
+  // fallback draws from where the generator was, as if no candidates had
+  // been drawn).
+  std::mt19937_64 drawn = prepared ? prepared->after_candidates : rng_;
   Eigen::MatrixXd candidates;
-  std::thread draw;
-  if (ResolveThreads(options_.num_threads) > 1) {
-    draw = std::thread([&] { candidates = DrawCandidates(&drawn); });
-  } else {
-    candidates = DrawCandidates(&drawn);
-  }
-  const auto join = [&] {
-    if (draw.joinable()) draw.join();
-  };
-  try {
-    summary_.last_fit = surrogate->gp.Fit(X_unit, y);
-  } catch (const NotPositiveDefiniteError& e) {
-    join();
-    return Fallback(std::string("GP fit failed: ") + e.what());
-  } catch (...) {
-    join();
-    throw;
-  }
-  join();
+  if (prepared) candidates = std::move(prepared->candidates);
+  std::optional<std::string> fit_failed;  // why the fit failed
+  ParallelFor(2, prepared ? 1 : ResolveThreads(options_.num_threads), [&](int task) {
+    if (task == 1) {
+      if (!prepared) candidates = DrawCandidates(&drawn);
+      return;
+    }
+    try {
+      summary_.last_fit = surrogate->gp.Fit(X_unit, y);
+    } catch (const NotPositiveDefiniteError& e) {
+      fit_failed = e.what();
+    }
+  });
+  if (fit_failed) return Fallback("GP fit failed: " + *fit_failed);
   rng_ = drawn;
   if (keep != nullptr) {
     surrogate->candidates = surrogate->gp.Track(candidates, beliefs);
@@ -227,6 +227,17 @@ Eigen::VectorXd BayesianOptimizer::GuidedSuggest(std::unique_ptr<Surrogate>* kee
   const Eigen::VectorXd theta = BelievedSuggest(*surrogate);
   if (keep != nullptr) *keep = std::move(surrogate);
   return theta;
+}
+
+void BayesianOptimizer::PrepareNextSuggestion() {
+  Prepared prepared;
+  prepared.from = rng_;
+  std::mt19937_64 rng = rng_;
+  prepared.gp_seed = rng();
+  prepared.after_seed = rng;
+  prepared.candidates = DrawCandidates(&rng);
+  prepared.after_candidates = rng;
+  prepared_ = std::move(prepared);
 }
 
 Eigen::VectorXd BayesianOptimizer::BelievedSuggest(const Surrogate& surrogate) {

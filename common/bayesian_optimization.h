@@ -25,6 +25,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -104,6 +105,14 @@ class BayesianOptimizer {
   std::vector<Eigen::VectorXd> SuggestBatch(
       int q, const std::function<void(const Eigen::VectorXd&)>& on_each);
 
+  // Draws now the random acquisition candidates of the next guided
+  // suggestion, for a caller that waits anyway (for a batch's evaluations):
+  // that suggestion then skips the draw. They come from the generator's
+  // state, which is checked when the suggestion comes, so the suggestions
+  // are the same with or without it (a fallback's random point in between
+  // makes the next suggestion draw its own).
+  void PrepareNextSuggestion();
+
   // Records f(θ) = value. Throws InvalidArgument if θ has the wrong size, is
   // outside the bounds or not finite, if value is not finite, or if θ was
   // registered before.
@@ -145,6 +154,16 @@ class BayesianOptimizer {
   Eigen::VectorXd upper_;
   Options options_;
   std::mt19937_64 rng_;
+  // What a guided suggestion takes from rng_ (its GP's seed, then its
+  // candidates), drawn ahead by PrepareNextSuggestion from the state `from`.
+  struct Prepared {
+    std::mt19937_64 from;
+    uint64_t gp_seed = 0;
+    std::mt19937_64 after_seed;
+    Eigen::MatrixXd candidates;
+    std::mt19937_64 after_candidates;
+  };
+  std::optional<Prepared> prepared_;
   std::vector<Observation> observations_;
   Summary summary_;
 };

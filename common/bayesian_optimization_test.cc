@@ -114,6 +114,39 @@ TEST(BayesianOptimizerTest, BatchesOfTheKrigingBelieverSpreadOutAndStillOptimise
   EXPECT_THROW(BayesianOptimizer(kBraninLower, kBraninUpper).SuggestBatch(0), InvalidArgument);
 }
 
+// Candidates drawn ahead (while a batch is evaluated) give the suggestions
+// drawn at the time would; one drawn before a random suggestion moved the
+// generator is not used.
+TEST(BayesianOptimizerTest, PreparedCandidatesGiveTheSameSuggestions) {
+  BayesianOptimizer::Options options;
+  options.seed = 11;
+  BayesianOptimizer plain(kBraninLower, kBraninUpper, options);
+  BayesianOptimizer ahead(kBraninLower, kBraninUpper, options);
+  for (int step = 0; step < 6; ++step) {
+    SCOPED_TRACE("step " + std::to_string(step));
+    // Prepared before the random initial design (steps 0 and 1: 7 points,
+    // 5 of them initial), which moves the generator: the first guided
+    // suggestion (step 2) must draw its own. From step 3 on, prepared
+    // between batches, as the query generator does.
+    if (step == 0 || step >= 3) ahead.PrepareNextSuggestion();
+    const std::vector<Eigen::VectorXd> a = plain.SuggestBatch(step == 0 ? 4 : 3);
+    const std::vector<Eigen::VectorXd> b = ahead.SuggestBatch(step == 0 ? 4 : 3);
+    ASSERT_EQ(a.size(), b.size());
+    for (size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i], b[i]) << "point " << i;
+      plain.Register(a[i], -Branin(a[i]));
+      ahead.Register(b[i], -Branin(b[i]));
+    }
+    // The same GP seed: the fit's restarts start where they would have.
+    EXPECT_EQ(plain.summary().last_fit.iterations, ahead.summary().last_fit.iterations);
+    EXPECT_EQ(plain.summary().last_fit.log_marginal_likelihood,
+              ahead.summary().last_fit.log_marginal_likelihood);
+    EXPECT_EQ(plain.summary().last_acquisition, ahead.summary().last_acquisition);
+  }
+  EXPECT_EQ(plain.summary().guided_suggestions, ahead.summary().guided_suggestions);
+  EXPECT_GT(ahead.summary().guided_suggestions, 10);
+}
+
 TEST(BayesianOptimizerTest, InitialPointsCanBeEvaluatedInParallel) {
   BayesianOptimizer::Options options;
   options.init_points = 5;

@@ -68,7 +68,13 @@ class CollectingStream : public PlanStream {
  public:
   explicit CollectingStream(PlanningBackend& backend) : backend_(backend) {}
   void Add(PlanJob job) override { jobs_.push_back(std::move(job)); }
-  std::vector<std::vector<Trajectory>> Finish() override { return backend_.Run(jobs_); }
+  std::vector<std::vector<Trajectory>> Finish(const JobDone& on_done) override {
+    std::vector<std::vector<Trajectory>> out = backend_.Run(jobs_);
+    if (on_done) {
+      for (size_t j = 0; j < out.size(); ++j) on_done(j, out[j]);
+    }
+    return out;
+  }
 
  private:
   PlanningBackend& backend_;

@@ -22,10 +22,18 @@ namespace cred {
 // belongs to the i-th job added.
 class PlanStream {
  public:
+  // Job i's trajectories, complete: lets the caller use the first jobs of a
+  // batch while its later ones are still planned.
+  using JobDone = std::function<void(size_t job, const std::vector<Trajectory>& trajectories)>;
+
   virtual ~PlanStream() = default;
   virtual void Add(PlanJob job) = 0;
-  // Waits for every job added; throws as PlanningBackend::Run does.
-  virtual std::vector<std::vector<Trajectory>> Finish() = 0;
+  // Waits for every job added; throws as PlanningBackend::Run does. Calls
+  // on_done (when set) on this thread once for each job that planned
+  // without error, as soon as its trajectories are all in (in any order),
+  // before returning them all.
+  virtual std::vector<std::vector<Trajectory>> Finish(const JobDone& on_done) = 0;
+  std::vector<std::vector<Trajectory>> Finish() { return Finish(JobDone()); }
 };
 
 class PlanningBackend {

@@ -5,12 +5,14 @@
 #include <iterator>
 #include <memory>
 #include <numeric>
+#include <optional>
 #include <random>
 #include <stdexcept>
 
 #include "common/check.h"
 #include "common/diversity.h"
 #include "common/information_gain.h"
+#include "common/parallel_for.h"
 #include "common/seed.h"
 
 namespace cred {
@@ -188,14 +190,24 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
   Eigen::VectorXd widen_theta;
   std::vector<Trajectory> widen_pool;
   int last_distinct = 0;  // of the candidates consider() last scored
-  auto consider = [&](const Eigen::VectorXd& theta, const std::vector<Trajectory>& candidates,
-                      bool widened = false) {
-    Scored scored = BestPair(candidates, belief, allow_unfinished);
-    bool finished = true;
-    if (scored.a < 0 && !allow_unfinished) {
-      scored = BestPair(candidates, belief, /*allow_unfinished=*/true);
-      finished = false;
+  struct Scoring {
+    Scored scored;
+    bool finished = true;  // the pair reaches the goal
+  };
+  auto score = [&](const std::vector<Trajectory>& candidates) {
+    Scoring s{BestPair(candidates, belief, allow_unfinished), true};
+    if (s.scored.a < 0 && !allow_unfinished) {
+      s.scored = BestPair(candidates, belief, /*allow_unfinished=*/true);
+      s.finished = false;
     }
+    return s;
+  };
+  // `early`: the candidates' scoring, when done while the batch planned.
+  auto consider = [&](const Eigen::VectorXd& theta, const std::vector<Trajectory>& candidates,
+                      bool widened = false, const Scoring* early = nullptr) {
+    const Scoring scoring = early != nullptr ? *early : score(candidates);
+    const Scored& scored = scoring.scored;
+    const bool finished = scoring.finished;
     last_distinct = scored.distinct;
     if (!widened) {
       ++query.environments_evaluated;
@@ -266,7 +278,16 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
       const int init = std::min(budget, std::max(1, bo_options.init_points));
       std::vector<Eigen::VectorXd> thetas;
       for (int i = 0; i < init; ++i) thetas.push_back(optimizer.Suggest());
-      const auto first = Candidates(thetas, weights, belief, round_seed, &query.planning_ms);
+      // While they are planned, the first guided suggestion's candidates
+      // are drawn (the same suggestion as without, sooner).
+      std::vector<std::vector<Trajectory>> first;
+      ParallelFor(2, init < budget ? ResolveThreads(bo_options.num_threads) : 1, [&](int task) {
+        if (task == 0) {
+          first = Candidates(thetas, weights, belief, round_seed, &query.planning_ms);
+        } else if (init < budget) {
+          optimizer.PrepareNextSuggestion();
+        }
+      });
       for (int i = 0; i < init; ++i) optimizer.Register(thetas[i], consider(thetas[i], first[i]));
       // Then q at a time; each θ keeps the plan seed it has with q = 1.
       for (int i = init; i < budget;) {
@@ -274,6 +295,7 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
         auto seed_of = [&](int j) { return DeriveSeed(DeriveSeed(round_seed, 1000 + i + j), 0); };
         std::vector<Eigen::VectorXd> batch;
         std::vector<std::vector<Trajectory>> next;
+        std::vector<std::optional<Scoring>> early(static_cast<size_t>(q));
         if (q == 1) {
           batch = optimizer.SuggestBatch(1);
           next = Candidates(batch, weights, belief, {seed_of(0)}, &query.planning_ms);
@@ -288,11 +310,23 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
             stream->Add(JobFor(theta, weights, belief, seed_of(added++)));
             sending_ms += MillisecondsSince(t0);
           });
+          if (i + q < budget) optimizer.PrepareNextSuggestion();  // while the batch plans
+          // Each environment is scored as soon as its plans are in, while
+          // the batch's later ones are still planned; considered in order
+          // below, as without.
+          double scoring_ms = 0.0;
           const auto t0 = std::chrono::steady_clock::now();
-          next = stream->Finish();
-          query.planning_ms += sending_ms + MillisecondsSince(t0);
+          next = stream->Finish([&](size_t j, const std::vector<Trajectory>& candidates) {
+            const auto s0 = std::chrono::steady_clock::now();
+            early[j] = score(candidates);
+            scoring_ms += MillisecondsSince(s0);
+          });
+          query.planning_ms += sending_ms + MillisecondsSince(t0) - scoring_ms;
         }
-        for (int j = 0; j < q; ++j) optimizer.Register(batch[j], consider(batch[j], next[j]));
+        for (int j = 0; j < q; ++j) {
+          optimizer.Register(batch[j], consider(batch[j], next[j], false,
+                                                early[j] ? &*early[j] : nullptr));
+        }
         i += q;
       }
       break;

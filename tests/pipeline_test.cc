@@ -250,6 +250,55 @@ TEST(PipelineTest, StreamedBatchBoAsksWhatInProcessPlanningAsks) {
   }
 }
 
+// PlanStream::Finish hands each environment over as soon as its plans are
+// in, so the designer scores it while the batch's later ones are planned:
+// every job once, before Finish returns, with the trajectories it returns.
+TEST(PipelineTest, AStreamHandsOverEachJobOnceWithTheTrajectoriesItReturns) {
+  const testing::TempDir dir("cred_pipeline_test");
+  Pipeline p(dir.File("handover.db"), 3);
+  RemotePlanningBackend::Options b;
+  b.domain = p.domain->name();
+  b.stream_deliveries_per_plan_ms = 1e9;  // streamed, in pieces for each worker
+  b.min_part_ms = 0;
+  b.worker_timeout_ms = 5000;
+  RemotePlanningBackend backend(p.transport, b);
+  ASSERT_TRUE(backend.WaitForWorkers(3, 10000));
+  backend.BeginRound("handover", 1);
+  std::vector<PlanJob> jobs;
+  for (int j = 0; j < 5; ++j) {
+    PlanJob job;
+    job.kind = PlanJob::Kind::kOptimal;
+    job.theta = p.domain->default_theta();
+    job.weights = Eigen::MatrixXd::Random(4, p.domain->feature_dim());
+    job.seed = static_cast<uint64_t>(j);
+    jobs.push_back(job);
+  }
+  backend.Run({jobs[0]});  // a measured plan time: later batches stream
+  const std::unique_ptr<PlanStream> stream = backend.Stream(static_cast<int>(jobs.size()));
+  for (const PlanJob& job : jobs) stream->Add(job);
+  std::vector<int> calls(jobs.size(), 0);
+  std::vector<std::vector<Trajectory>> handed(jobs.size());
+  const auto out = stream->Finish([&](size_t j, const std::vector<Trajectory>& trajectories) {
+    ASSERT_LT(j, jobs.size());
+    ++calls[j];
+    handed[j] = trajectories;
+  });
+  LocalPlanningBackend local(*p.domain);
+  const auto expected = local.Run(jobs);
+  ASSERT_EQ(out.size(), jobs.size());
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    SCOPED_TRACE("job " + std::to_string(j));
+    EXPECT_EQ(calls[j], 1);
+    ASSERT_EQ(handed[j].size(), 4u);
+    ASSERT_EQ(out[j].size(), 4u);
+    for (size_t t = 0; t < 4; ++t) {
+      EXPECT_EQ(handed[j][t].features, out[j][t].features);
+      EXPECT_EQ(out[j][t].features, expected[j][t].features);
+    }
+  }
+  EXPECT_GT(backend.stats().requests_sent, static_cast<int64_t>(jobs.size()));  // in pieces
+}
+
 // A worker whose heartbeat names a plan URL the designer cannot open (a typo
 // in a deployment) gets no work: its share goes to the workers that can be
 // reached, every plan comes back, and the worker is named with why.

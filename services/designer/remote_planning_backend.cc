@@ -307,12 +307,51 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vecto
 
 std::vector<std::vector<Trajectory>> RemotePlanningBackend::CollectLocked(
     std::unique_lock<std::mutex>& lock, const std::vector<Part>& parts, size_t num_jobs,
-    std::chrono::steady_clock::time_point start) {
+    std::chrono::steady_clock::time_point start, const PlanStream::JobDone& on_done) {
+  std::vector<std::vector<Trajectory>> out(num_jobs);
+  // Each job's parts, in the order their trajectories concatenate.
+  std::vector<std::vector<int64_t>> parts_of(num_jobs);
+  for (const Part& part : parts) parts_of[part.job].push_back(part.request_id);
+  std::vector<char> handed_over(num_jobs, 0);
+  double handing_ms = 0.0;  // inside on_done: the caller's work, not waiting
+  // Moves the trajectories of every job whose parts are all in (and planned
+  // without error) into out, and hands each to on_done with the lock
+  // released: results keep arriving meanwhile.
+  const auto hand_over = [&] {
+    for (size_t job = 0; job < num_jobs; ++job) {
+      if (handed_over[job]) continue;
+      const bool complete = std::all_of(parts_of[job].begin(), parts_of[job].end(), [&](int64_t id) {
+        const Pending& p = pending_[id];
+        return p.done && p.error.empty();
+      });
+      if (!complete) continue;
+      handed_over[job] = 1;
+      for (int64_t id : parts_of[job]) {
+        std::vector<Trajectory>& planned = pending_[id].trajectories;
+        out[job].insert(out[job].end(), std::make_move_iterator(planned.begin()),
+                        std::make_move_iterator(planned.end()));
+        planned.clear();
+      }
+      if (on_done) {
+        const auto t0 = std::chrono::steady_clock::now();
+        lock.unlock();
+        try {
+          on_done(job, out[job]);
+        } catch (...) {
+          lock.lock();
+          throw;
+        }
+        lock.lock();
+        handing_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      }
+    }
+  };
   // Wait for every part; re-assign parts whose worker has gone silent.
   std::vector<std::string> workers;
   size_t next_worker = 0;  // re-assignments go round the live workers
   auto no_worker_since = std::chrono::steady_clock::now();
   for (;;) {
+    if (on_done) hand_over();
     const bool all_done = std::all_of(parts.begin(), parts.end(),
                                       [&](const Part& p) { return pending_[p.request_id].done; });
     if (all_done) break;
@@ -351,7 +390,6 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::CollectLocked(
       ++stats_.reassigned;
     }
   }
-  std::vector<std::vector<Trajectory>> out(num_jobs);
   // Planning on the critical path: each worker's plans of the batch run one
   // after another, so it is their total per worker, on average over the
   // workers that had any (a worker's several pieces of a streamed batch are
@@ -368,7 +406,8 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::CollectLocked(
   for (const auto& [worker, ms] : planned_ms) mean_planned_ms += ms;
   if (!planned_ms.empty()) mean_planned_ms /= static_cast<double>(planned_ms.size());
   const double wait_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count() -
+      handing_ms;
   // Durations on two clocks, and for a stream a wait that began after the
   // first requests: each part is capped so that they add up to the wait.
   const double planning = std::min(mean_planned_ms, wait_ms);
@@ -379,12 +418,11 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::CollectLocked(
   stats_.queueing_ms += queueing;
   stats_.messages_ms += wait_ms - planning - queueing;
   for (const Part& part : parts) {
-    Pending& p = pending_[part.request_id];
-    if (!p.error.empty()) throw std::runtime_error("plan request failed: " + p.error);
-    auto& dest = out[part.job];
-    dest.insert(dest.end(), std::make_move_iterator(p.trajectories.begin()),
-                std::make_move_iterator(p.trajectories.end()));
+    if (const Pending& p = pending_[part.request_id]; !p.error.empty()) {
+      throw std::runtime_error("plan request failed: " + p.error);
+    }
   }
+  hand_over();  // the jobs not handed over yet, in job order
   return out;
 }
 
@@ -438,11 +476,17 @@ class RemotePlanningBackend::RemoteStream : public PlanStream {
     }
   }
 
-  std::vector<std::vector<Trajectory>> Finish() override {
-    if (collecting_) return b_.Run(collected_);
+  std::vector<std::vector<Trajectory>> Finish(const JobDone& on_done) override {
+    if (collecting_) {
+      std::vector<std::vector<Trajectory>> out = b_.Run(collected_);
+      if (on_done) {
+        for (size_t j = 0; j < out.size(); ++j) on_done(j, out[j]);
+      }
+      return out;
+    }
     const auto start = std::chrono::steady_clock::now();
     std::unique_lock<std::mutex> lock(b_.mutex_);
-    return b_.CollectLocked(lock, parts_, jobs_, start);
+    return b_.CollectLocked(lock, parts_, jobs_, start, on_done);
   }
 
  private:

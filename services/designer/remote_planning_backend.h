@@ -152,11 +152,14 @@ class RemotePlanningBackend : public PlanningBackend {
   void DispatchLocked(size_t job, PlanJob piece, const std::string& worker,
                       std::vector<Part>* parts);
   // Waits for every part (re-sending and re-assigning), adds to the stats
-  // the wait since `start`, and returns the trajectories of each job.
+  // the wait since `start`, and returns the trajectories of each job. With
+  // on_done set, hands over each job as soon as its parts are in, with the
+  // lock released (PlanStream::Finish).
   std::vector<std::vector<Trajectory>> CollectLocked(std::unique_lock<std::mutex>& lock,
                                                      const std::vector<Part>& parts,
                                                      size_t num_jobs,
-                                                     std::chrono::steady_clock::time_point start);
+                                                     std::chrono::steady_clock::time_point start,
+                                                     const PlanStream::JobDone& on_done = {});
 
   Transport& transport_;
   Options options_;
