@@ -4,13 +4,17 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <random>
+#include <thread>
 
 #include "common/bayesian_optimization.h"
 #include "common/belief.h"
 #include "common/diversity.h"
 #include "common/information_gain.h"
+#include "common/parallel_for.h"
 
 namespace cred {
 namespace {
@@ -160,6 +164,60 @@ void BM_BayesianOptimizationSuggestBatch(benchmark::State& state) {
   state.counters["fallbacks"] = bo.summary().fallback_suggestions;
 }
 BENCHMARK(BM_BayesianOptimizationSuggestBatch)->Arg(8)->Arg(16)->Iterations(25)->Unit(benchmark::kMillisecond);
+
+// A burst of parallel work after the process sat idle, as the designer's
+// GP prediction at a batch's first point after waiting for the batch's
+// plans: two tasks of about 1 ms of one core each, on ParallelFor's pool
+// (argument 1), on a thread started for the second task as ParallelFor did
+// before the pool (argument 2), and both on the caller (argument 0, the
+// baseline). Where the kernel places a new or woken thread on its waker's
+// CPU, a started thread is no faster than the baseline.
+double Spin(int64_t iterations) {
+  double x = 0.0;
+  for (int64_t i = 0; i < iterations; ++i) x += 1.0 / (1.0 + static_cast<double>(i));
+  return x;
+}
+
+int64_t IterationsPerMillisecond() {
+  static const int64_t per_ms = [] {
+    const int64_t n = 1 << 22;
+    double best_ms = 1e9;
+    for (int k = 0; k < 5; ++k) {
+      const auto t0 = std::chrono::steady_clock::now();
+      benchmark::DoNotOptimize(Spin(n));
+      best_ms = std::min(
+          best_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+    return static_cast<int64_t>(static_cast<double>(n) / best_ms);
+  }();
+  return per_ms;
+}
+
+void BM_ParallelBurstAfterIdle(benchmark::State& state) {
+  const int64_t iterations = IterationsPerMillisecond();
+  std::vector<double> out(2);
+  for (auto _ : state) {
+    state.PauseTiming();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    state.ResumeTiming();
+    switch (state.range(0)) {
+      case 0:
+        out[0] = Spin(iterations);
+        out[1] = Spin(iterations);
+        break;
+      case 1:
+        ParallelFor(2, 2, [&](int t) { out[t] = Spin(iterations); });
+        break;
+      default: {
+        std::thread helper([&] { out[1] = Spin(iterations); });
+        out[0] = Spin(iterations);
+        helper.join();
+      }
+    }
+    benchmark::DoNotOptimize(out.data());
+  }
+}
+BENCHMARK(BM_ParallelBurstAfterIdle)->DenseRange(0, 2)->Iterations(100)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace cred
