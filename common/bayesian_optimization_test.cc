@@ -124,10 +124,11 @@ TEST(BayesianOptimizerTest, PreparedCandidatesGiveTheSameSuggestions) {
   BayesianOptimizer ahead(kBraninLower, kBraninUpper, options);
   for (int step = 0; step < 6; ++step) {
     SCOPED_TRACE("step " + std::to_string(step));
-    // Prepared before the random initial design (steps 0 and 1: 7 points,
-    // 5 of them initial), which moves the generator: the first guided
-    // suggestion (step 2) must draw its own. From step 3 on, prepared
-    // between batches, as the query generator does.
+    // Prepared before the random points of steps 0 and 1 (all 7 random:
+    // a batch counts only registered points towards the initial design),
+    // which move the generator: the first guided suggestion (step 2) must
+    // draw its own. From step 3 on, prepared between batches, as the query
+    // generator does.
     if (step == 0 || step >= 3) ahead.PrepareNextSuggestion();
     const std::vector<Eigen::VectorXd> a = plain.SuggestBatch(step == 0 ? 4 : 3);
     const std::vector<Eigen::VectorXd> b = ahead.SuggestBatch(step == 0 ? 4 : 3);
