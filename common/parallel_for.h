@@ -17,10 +17,10 @@
 // Why bound threads: a thread started or woken for a burst of a few
 // milliseconds is placed on its waker's CPU by some kernels, which then run
 // the burst on one core while the other idles (the virtual machines this
-// project is measured on, docs/benchmarks.md: a burst of 2 × 1 ms on a new
-// thread is slower there than on one thread); a thread bound to another CPU
-// usually starts there at once, and a task it has not taken when the caller
-// is done with its own is run by the caller.
+// project is measured on, docs/benchmarks.md: a burst of 2 × 1 ms with a new
+// thread is no faster there than on one thread); a thread bound to another
+// CPU usually starts there at once, and a task it has not taken when the
+// caller is done with its own is run by the caller.
 
 #include <algorithm>
 #include <exception>
