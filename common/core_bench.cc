@@ -186,7 +186,8 @@ int64_t IterationsPerMillisecond() {
       const auto t0 = std::chrono::steady_clock::now();
       benchmark::DoNotOptimize(Spin(n));
       best_ms = std::min(
-          best_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+          best_ms,
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     }
     return static_cast<int64_t>(static_cast<double>(n) / best_ms);
   }();
@@ -217,7 +218,11 @@ void BM_ParallelBurstAfterIdle(benchmark::State& state) {
     benchmark::DoNotOptimize(out.data());
   }
 }
-BENCHMARK(BM_ParallelBurstAfterIdle)->DenseRange(0, 2)->Iterations(100)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ParallelBurstAfterIdle)
+    ->DenseRange(0, 2)
+    ->Iterations(100)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace cred

@@ -324,8 +324,8 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
           query.planning_ms += sending_ms + MillisecondsSince(t0) - scoring_ms;
         }
         for (int j = 0; j < q; ++j) {
-          optimizer.Register(batch[j], consider(batch[j], next[j], false,
-                                                early[j] ? &*early[j] : nullptr));
+          optimizer.Register(batch[j],
+                             consider(batch[j], next[j], false, early[j] ? &*early[j] : nullptr));
         }
         i += q;
       }

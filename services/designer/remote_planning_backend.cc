@@ -320,10 +320,11 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::CollectLocked(
   const auto hand_over = [&] {
     for (size_t job = 0; job < num_jobs; ++job) {
       if (handed_over[job]) continue;
-      const bool complete = std::all_of(parts_of[job].begin(), parts_of[job].end(), [&](int64_t id) {
-        const Pending& p = pending_[id];
-        return p.done && p.error.empty();
-      });
+      const bool complete =
+          std::all_of(parts_of[job].begin(), parts_of[job].end(), [&](int64_t id) {
+            const Pending& p = pending_[id];
+            return p.done && p.error.empty();
+          });
       if (!complete) continue;
       handed_over[job] = 1;
       for (int64_t id : parts_of[job]) {
@@ -342,7 +343,9 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::CollectLocked(
           throw;
         }
         lock.lock();
-        handing_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        handing_ms +=
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                .count();
       }
     }
   };
