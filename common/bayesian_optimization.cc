@@ -188,34 +188,42 @@ Eigen::VectorXd BayesianOptimizer::GuidedSuggest(std::unique_ptr<Surrogate>* kee
     X_unit.row(i) = ToUnit(observations_[i].theta).transpose();
     y[i] = observations_[i].value;
   }
+  // Candidates drawn ahead are the ones this suggestion would draw only if
+  // the generator is where they were drawn from.
   std::optional<Prepared> prepared = std::move(prepared_);
   prepared_.reset();
-  if (prepared && !(prepared->from == rng_)) prepared.reset();  // drawn from another state
+  if (prepared && !(prepared->from == rng_)) prepared.reset();
   GaussianProcess::Options gp_options = options_.gp;
-  gp_options.seed = prepared ? prepared->gp_seed : rng_();
-  if (prepared) rng_ = prepared->after_seed;
+  gp_options.seed = rng_();
   gp_options.num_threads = options_.num_threads;
   auto surrogate = std::make_unique<Surrogate>(Surrogate{GaussianProcess(gp_options), {}});
-  // The acquisition's random candidates do not depend on the fit: drawn
-  // meanwhile on a pool thread (unless prepared), from a copy of the
-  // generator that replaces it once the fit has succeeded (a failed fit's
-  // fallback draws from where the generator was, as if no candidates had
-  // been drawn).
-  std::mt19937_64 drawn = prepared ? prepared->after_candidates : rng_;
-  Eigen::MatrixXd candidates;
-  if (prepared) candidates = std::move(prepared->candidates);
   std::optional<std::string> fit_failed;  // why the fit failed
-  ParallelFor(2, prepared ? 1 : ResolveThreads(options_.num_threads), [&](int task) {
-    if (task == 1) {
-      if (!prepared) candidates = DrawCandidates(&drawn);
-      return;
-    }
+  const auto fit = [&] {
     try {
       summary_.last_fit = surrogate->gp.Fit(X_unit, y);
     } catch (const NotPositiveDefiniteError& e) {
       fit_failed = e.what();
     }
-  });
+  };
+  // The acquisition's random candidates do not depend on the fit: unless
+  // prepared, drawn meanwhile on a pool thread, from a copy of the generator
+  // that replaces it once the fit has succeeded (a failed fit's fallback
+  // draws from where the generator was, as if no candidates had been drawn).
+  std::mt19937_64 drawn = rng_;
+  Eigen::MatrixXd candidates;
+  if (prepared) {
+    candidates = std::move(prepared->candidates);
+    drawn = prepared->after;
+    fit();
+  } else {
+    ParallelFor(2, ResolveThreads(options_.num_threads), [&](int task) {
+      if (task == 0) {
+        fit();
+      } else {
+        candidates = DrawCandidates(&drawn);
+      }
+    });
+  }
   if (fit_failed) return Fallback("GP fit failed: " + *fit_failed);
   rng_ = drawn;
   if (keep != nullptr) {
@@ -233,10 +241,9 @@ void BayesianOptimizer::PrepareNextSuggestion() {
   Prepared prepared;
   prepared.from = rng_;
   std::mt19937_64 rng = rng_;
-  prepared.gp_seed = rng();
-  prepared.after_seed = rng;
+  rng.discard(1);  // the GP's seed, taken from rng_ by the suggestion itself
   prepared.candidates = DrawCandidates(&rng);
-  prepared.after_candidates = rng;
+  prepared.after = rng;
   prepared_ = std::move(prepared);
 }
 

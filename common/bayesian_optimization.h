@@ -154,14 +154,13 @@ class BayesianOptimizer {
   Eigen::VectorXd upper_;
   Options options_;
   std::mt19937_64 rng_;
-  // What a guided suggestion takes from rng_ (its GP's seed, then its
-  // candidates), drawn ahead by PrepareNextSuggestion from the state `from`.
+  // A guided suggestion's candidates, drawn ahead by PrepareNextSuggestion
+  // from the generator state `from` (after the GP seed the suggestion takes
+  // from it first), and the generator's state after them.
   struct Prepared {
     std::mt19937_64 from;
-    uint64_t gp_seed = 0;
-    std::mt19937_64 after_seed;
     Eigen::MatrixXd candidates;
-    std::mt19937_64 after_candidates;
+    std::mt19937_64 after;
   };
   std::optional<Prepared> prepared_;
   std::vector<Observation> observations_;

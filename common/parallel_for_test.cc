@@ -35,17 +35,22 @@ TEST(ParallelForTest, EveryIndexRunsOnceAndResultsMatchOneThread) {
 }
 
 TEST(ParallelForTest, EachIndexKeepsItsTaskHoweverManyThreadsTheMachineHas) {
-  // i mod threads decides the task, so per-task partial sums reduce the
-  // same way on any machine.
+  // Task t runs i = t, t + threads, ... in that order on one thread, so
+  // per-task partial sums reduce the same way on any machine.
   const int n = 97, threads = 3;
-  std::vector<std::vector<int>> seen(threads);
+  std::vector<std::thread::id> ran_on(n);
+  std::vector<std::vector<int>> order(threads);
   std::mutex mutex;
   ParallelFor(n, threads, [&](int i) {
     std::lock_guard<std::mutex> lock(mutex);
-    seen[i % threads].push_back(i);
+    ran_on[i] = std::this_thread::get_id();
+    order[i % threads].push_back(i);
   });
+  for (int i = threads; i < n; ++i) EXPECT_EQ(ran_on[i], ran_on[i % threads]) << "index " << i;
   for (int t = 0; t < threads; ++t) {
-    for (size_t k = 1; k < seen[t].size(); ++k) EXPECT_EQ(seen[t][k], seen[t][k - 1] + threads);
+    ASSERT_FALSE(order[t].empty());
+    EXPECT_EQ(order[t].front(), t);
+    for (size_t k = 1; k < order[t].size(); ++k) EXPECT_EQ(order[t][k], order[t][k - 1] + threads);
   }
 }
 

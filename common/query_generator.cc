@@ -281,10 +281,10 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
       // While they are planned, the first guided suggestion's candidates
       // are drawn (the same suggestion as without, sooner).
       std::vector<std::vector<Trajectory>> first;
-      ParallelFor(2, init < budget ? ResolveThreads(bo_options.num_threads) : 1, [&](int task) {
+      ParallelFor(init < budget ? 2 : 1, ResolveThreads(bo_options.num_threads), [&](int task) {
         if (task == 0) {
           first = Candidates(thetas, weights, belief, round_seed, &query.planning_ms);
-        } else if (init < budget) {
+        } else {
           optimizer.PrepareNextSuggestion();
         }
       });
