@@ -299,6 +299,39 @@ TEST(PipelineTest, AStreamHandsOverEachJobOnceWithTheTrajectoriesItReturns) {
   EXPECT_GT(backend.stats().requests_sent, static_cast<int64_t>(jobs.size()));  // in pieces
 }
 
+// A session's first requests wait at their worker behind one another for
+// many times resend_after_ms while no planning time is known yet: that is no
+// reason to send them again (round 1 used to re-send 35 requests at W = 16).
+// Once the first result gives the planning time, queued requests are not
+// taken for lost either.
+TEST(PipelineTest, QueuedRequestsAreNotResentBeforeOrAfterThePlanningTimeIsKnown) {
+  const testing::TempDir dir("cred_pipeline_test");
+  Pipeline p(dir.File("queued.db"), 0);
+  PlannerWorker::Options o;
+  o.worker_id = "slow-worker";
+  o.sleep_plan_ms = 10;  // 20 trajectories a Run: 200 ms at the one worker
+  PlannerWorker worker(p.transport, *p.domain, o);
+  RemotePlanningBackend::Options b;
+  b.domain = p.domain->name();
+  b.worker_timeout_ms = 5000;
+  RemotePlanningBackend backend(p.transport, b);
+  ASSERT_TRUE(backend.WaitForWorkers(1, 10000));
+  backend.BeginRound("queued", 1);
+  std::vector<PlanJob> jobs(5);
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    jobs[j].theta = p.domain->default_theta();
+    jobs[j].weights = Eigen::MatrixXd::Random(4, p.domain->feature_dim());
+    jobs[j].seed = j;
+  }
+  for (int run = 0; run < 2; ++run) {
+    SCOPED_TRACE("run " + std::to_string(run));
+    const auto out = backend.Run(jobs);
+    ASSERT_EQ(out.size(), jobs.size());
+    for (const auto& trajectories : out) EXPECT_EQ(trajectories.size(), 4u);
+    EXPECT_EQ(backend.stats().resent, 0);
+  }
+}
+
 // A worker whose heartbeat names a plan URL the designer cannot open (a typo
 // in a deployment) gets no work: its share goes to the workers that can be
 // reached, every plan comes back, and the worker is named with why.

@@ -84,7 +84,16 @@ void RemotePlanningBackend::OnHeartbeat(const heartbeat_t& beat) {
   }
   // Receive time, not the sender's clock: hosts' clocks may disagree.
   last_heard_utime_[beat.worker_id] = now;
-  plan_url_[beat.worker_id] = beat.plan_url;
+  if (std::string& url = plan_url_[beat.worker_id]; url != beat.plan_url || url.empty()) {
+    url = beat.plan_url;
+    // Opened when announced, not at the first request (tens to hundreds of
+    // µs each): a session's first requests go out as fast as the others.
+    // Should it fail, Send() says so and gives the worker no work.
+    try {
+      transports_.For(url);
+    } catch (const std::exception&) {
+    }
+  }
   auto [known, first] = instance_.try_emplace(beat.worker_id, beat.header.instance);
   const bool restarted = !first && known->second != beat.header.instance;
   known->second = beat.header.instance;
@@ -268,13 +277,13 @@ void RemotePlanningBackend::DispatchLocked(size_t job, PlanJob piece, const std:
   // A worker plans its requests one after another: this one's result is due
   // after those still outstanding there, or a streamed batch's later pieces
   // would all look lost and go out again.
-  double ahead_ms = 0.0;
+  int64_t ahead = 0;
   for (const auto& [other, q] : pending_) {
-    if (!q.done && q.worker_id == worker) ahead_ms += std::max(0.0, ExpectedMsLocked(q.job));
+    if (!q.done && q.worker_id == worker) ahead += PlanJobSize(q.job);
   }
   Pending& p = pending_[id];
   p.job = std::move(piece);
-  p.expected_ms = ahead_ms + std::max(0.0, ExpectedMsLocked(p.job));
+  p.trajectories_due = ahead + PlanJobSize(p.job);
   p.worker_id = worker;
   parts->push_back({job, id});
   Send(id, p);
@@ -373,11 +382,18 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::CollectLocked(
       Pending& p = pending_[part.request_id];
       if (p.done) continue;
       if (std::find(workers.begin(), workers.end(), p.worker_id) != workers.end()) {
-        // Overdue: 4 × its expected planning plus resend_after_ms, doubled per re-send.
-        const double overdue_ms = (4.0 * p.expected_ms + options_.resend_after_ms) *
-                                  static_cast<double>(1 << std::min(p.sends - 1, 6));
-        if (p.absent_beats >= 2 ||
-            static_cast<double>(NowUtime() - p.sent_utime) / 1000.0 > overdue_ms) {
+        // Overdue: 4 × its expected planning plus resend_after_ms, doubled per
+        // re-send. Before the session's first result no planning time is
+        // known (a request queued behind others may take many times
+        // resend_after_ms): then only its worker's heartbeats, not listing
+        // it, tell that it was lost.
+        const bool overdue =
+            ms_per_trajectory_ >= 0 &&
+            static_cast<double>(NowUtime() - p.sent_utime) / 1000.0 >
+                (4.0 * ms_per_trajectory_ * static_cast<double>(p.trajectories_due) +
+                 options_.resend_after_ms) *
+                    static_cast<double>(1 << std::min(p.sends - 1, 6));
+        if (p.absent_beats >= 2 || overdue) {
           // Lost on the way there or back, or the worker restarted: again.
           Send(part.request_id, p);
           ++stats_.resent;

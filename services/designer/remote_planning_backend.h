@@ -66,7 +66,8 @@ class RemotePlanningBackend : public PlanningBackend {
     double stream_deliveries_per_plan_ms = 80.0;
     // A result not heard this long after its request, beyond 4 × the
     // planning expected before it (its own and that of the requests ahead of
-    // it at its worker), makes the request go out again.
+    // it at its worker), makes the request go out again. Until a first
+    // result gives the planning time, only heartbeats find lost requests.
     int resend_after_ms = 15;
     // With no usable worker, warn after this long (and as often), naming
     // the workers heard that cannot take the work.
@@ -121,9 +122,9 @@ class RemotePlanningBackend : public PlanningBackend {
     std::string worker_id;
     int64_t sent_utime = 0;
     int sends = 0;          // times sent to its current worker
-    // Its planning, and that of the requests ahead of it at its worker, from
-    // the workers' average time per trajectory.
-    double expected_ms = 0;
+    // Its trajectories and those of the requests ahead of it at its worker:
+    // times the workers' average time per trajectory, when it is due.
+    int64_t trajectories_due = 0;
     int absent_beats = 0;  // heartbeats of its worker, heard after sending, not listing it
     bool done = false;
     double plan_ms = 0.0;  // the worker's own planning time

@@ -99,7 +99,7 @@ void PlannerWorker::OnRequest(const plan_request_t& request) {
     plan_result_t again = done->second;
     again.header = stamper_.Make(request.header.session_id, request.header.round);
     ++results_repeated_;
-    Reply(request.reply_url, again);
+    ReplyTransport(request.reply_url).Publish(channels::kPlanResult, again);
     return;
   }
   pending_.insert(key);
@@ -110,6 +110,9 @@ void PlannerWorker::OnRequest(const plan_request_t& request) {
 void PlannerWorker::Execute(const plan_request_t& request,
                             std::chrono::steady_clock::time_point received) {
   const auto start = std::chrono::steady_clock::now();
+  // Opened now, within the plan's time, not after it: the first result of
+  // a session is as prompt as the others.
+  Transport& reply_to = ReplyTransport(request.reply_url);
   plan_result_t result;
   result.queue_ms = std::chrono::duration<double, std::milli>(start - received).count();
   result.request_id = request.request_id;
@@ -158,10 +161,10 @@ void PlannerWorker::Execute(const plan_request_t& request,
       result_order_.pop_front();
     }
   }
-  Reply(request.reply_url, result);
+  reply_to.Publish(channels::kPlanResult, result);
 }
 
-void PlannerWorker::Reply(const std::string& reply_url, const plan_result_t& result) {
+Transport& PlannerWorker::ReplyTransport(const std::string& reply_url) {
   // The designer hears results on the session transport as well, so a reply
   // URL that is not udpm:// or cannot be opened falls back to it.
   Transport* to = &transport_;
@@ -175,7 +178,7 @@ void PlannerWorker::Reply(const std::string& reply_url, const plan_result_t& res
       }
     }
   }
-  to->Publish(channels::kPlanResult, result);
+  return *to;
 }
 
 }  // namespace cred

@@ -76,8 +76,9 @@ class PlannerWorker {
   void OnSessionStart(const session_start_t& start);
   // received: when OnRequest took it, so the result can report its queueing.
   void Execute(const plan_request_t& request, std::chrono::steady_clock::time_point received);
-  // Publishes a result on reply_url (the session transport for "").
-  void Reply(const std::string& reply_url, const plan_result_t& result);
+  // Where results for `reply_url` go: its transport, opened on first use,
+  // or the session transport when it cannot be opened.
+  Transport& ReplyTransport(const std::string& reply_url);
 
   Transport& transport_;
   const Domain& domain_;
