@@ -141,6 +141,31 @@ std::vector<std::vector<Trajectory>> QueryGenerator::Candidates(
   return out;
 }
 
+void QueryGenerator::WarmUp() const {
+  if (EnvironmentStrategyOf(options_.method) != EnvironmentStrategy::kBayesianOptimization) return;
+  const ParameterSpace& space = domain_.parameter_space();
+  BayesianOptimizer optimizer(space.lower, space.upper, options_.bayesian_optimization);
+  const Eigen::VectorXd centre = 0.5 * (space.lower + space.upper);
+  const Eigen::VectorXd range = (space.upper - space.lower).cwiseMax(1e-12);
+  // Any smooth objective with one interior optimum will do.
+  auto objective = [&](const Eigen::VectorXd& theta) {
+    return -(theta - centre).cwiseQuotient(range).squaredNorm();
+  };
+  const int budget = options_.environment_evaluations;
+  const int init = std::min(budget, std::max(1, options_.bayesian_optimization.init_points));
+  for (int i = 0; i < init; ++i) {
+    const Eigen::VectorXd theta = optimizer.Suggest();
+    optimizer.Register(theta, objective(theta));
+  }
+  for (int i = init; i < budget;) {
+    const int q = std::min(std::max(1, options_.bo_batch), budget - i);
+    for (const Eigen::VectorXd& theta : optimizer.SuggestBatch(q)) {
+      optimizer.Register(theta, objective(theta));
+    }
+    i += q;
+  }
+}
+
 Query QueryGenerator::Generate(const Belief& belief, int round) {
   const auto start = std::chrono::steady_clock::now();
   const int d = domain_.feature_dim();

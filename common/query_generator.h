@@ -84,6 +84,15 @@ class QueryGenerator {
   // when no environment has such a pair.
   Query Generate(const Belief& belief, int round);
 
+  // Runs this generator's Bayesian optimisation once, with its budget, batch
+  // size and options, on a stand-in objective and without planning: the
+  // first round then finds the pool's threads started and its buffers (the
+  // acquisition's 10,000 candidates, their GP predictions and beliefs)
+  // mapped. On the 2-core VMs of docs/scaling.md a page fault costs about
+  // 8 µs, and the first round's BO used to take 7–16 ms longer than the
+  // others for them. Changes no query; methods without BO return at once.
+  void WarmUp() const;
+
   const Options& options() const { return options_; }
 
  private:

@@ -120,6 +120,28 @@ class CountingBackend : public PlanningBackend {
   PlanningBackend& inner_;
 };
 
+// Warming up (the designer does before its first round) plans nothing and
+// changes no query, for sequential and batch BO and for a method without BO.
+TEST_F(QueryGeneratorTest, AWarmUpPlansNothingAndChangesNoQuery) {
+  const Belief belief = SomeBelief();
+  for (const auto& [method, q] :
+       {std::pair{Method::kCred, 1}, std::pair{Method::kCred, 3}, std::pair{Method::kRrDr, 1}}) {
+    SCOPED_TRACE(MethodName(method) + " q = " + std::to_string(q));
+    QueryGenerator::Options options = Small(method);
+    options.bo_batch = q;
+    CountingBackend counting(*backend_);
+    QueryGenerator warmed(*domain_, counting, options);
+    warmed.WarmUp();
+    EXPECT_EQ(counting.calls, 0);
+    const Query a = warmed.Generate(belief, 2);
+    const Query b = QueryGenerator(*domain_, *backend_, options).Generate(belief, 2);
+    EXPECT_EQ(a.theta, b.theta);
+    EXPECT_EQ(a.a.features, b.a.features);
+    EXPECT_EQ(a.b.features, b.b.features);
+    EXPECT_EQ(a.info_gain, b.info_gain);
+  }
+}
+
 // Batch BO evaluates the same budget in fewer, larger batches, reproducibly;
 // q = 1 is the sequential BO, one environment per batch after the initial 5.
 TEST_F(QueryGeneratorTest, BatchBayesianOptimisationPlansQEnvironmentsAtOnce) {

@@ -4,10 +4,11 @@
 // multi-process session whose other services run as their own processes
 // (deploy/launch.sh starts them all).
 
-#include <CLI/CLI.hpp>
+#include <malloc.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
@@ -18,10 +19,10 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
-#include <limits>
-#include <optional>
 #include <iostream>
+#include <limits>
 #include <memory>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -32,13 +33,13 @@
 #include "common/study_plan.h"
 #include "domains/registry.h"
 #include "services/belief_sampler/belief_sampler_service.h"
-#include "services/wire/cli.h"
 #include "services/designer/designer.h"
+#include "services/designer/remote_planning_backend.h"
 #include "services/planner_worker/planner_worker.h"
 #include "services/preference_collector/preference_collector.h"
 #include "services/recorder/recorder.h"
-#include "services/designer/remote_planning_backend.h"
 #include "services/study/study_runner.h"
+#include "services/wire/cli.h"
 #include "services/wire/transport.h"
 
 namespace cred {
@@ -533,6 +534,11 @@ int Study(const StudyFlags& flags, TerminationWatch* termination_watch) {
 }  // namespace cred
 
 int main(int argc, char** argv) {
+  // Keep freed memory mapped: glibc would return a round's large buffers to
+  // the kernel (munmap, or trimming the heap's top) and fault them in again
+  // the next round, at about 8 µs a page on the VMs of docs/scaling.md.
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   CLI::App app{"cred: Counterfactual Reasoning and Environment Design for active preference "
                "learning, as a pipeline of LCM services"};
   app.require_subcommand(1);

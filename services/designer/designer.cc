@@ -71,6 +71,17 @@ Designer::Designer(Transport& transport, const Domain& domain, PlanningBackend& 
     speculation_ = std::make_unique<QuerySpeculation>(domain_, backend_, options_.config);
   }
   queue_ = std::make_unique<WorkQueue>(options_.sender);
+  // On the thread that builds the queries (malloc keeps an arena per
+  // thread), ahead of the first one: its round then runs as fast as the others.
+  queue_->Post([this] {
+    try {
+      generator_.WarmUp();
+    } catch (const std::exception& e) {
+      spdlog::warn(
+          "{}: warming up Bayesian optimisation failed (the first round may be slower): {}",
+          options_.sender, e.what());
+    }
+  });
   subscriptions_.Add<belief_t>(channels::kBelief, [this](const belief_t& m) { OnBelief(m); });
   subscriptions_.Add<preference_t>(channels::kPreference,
                                    [this](const preference_t& m) { OnPreference(m); });
