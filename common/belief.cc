@@ -69,6 +69,52 @@ double CoordinateEss(const Eigen::VectorXd& x) {
 
 }  // namespace
 
+namespace internal {
+
+bool SmallCholesky(int d, const double* a, double* work, double* l) {
+  double* m = work;
+  for (int j = 0; j < d; ++j) {
+    for (int i = j; i < d; ++i) m[i + j * d] = a[i + j * d];
+  }
+  for (int k = 0; k < d; ++k) {
+    // Eigen: x = a_kk − ‖L(k, 0:k)‖², summed left to right.
+    double x = m[k + k * d];
+    if (k > 0) {
+      double norm = m[k] * m[k];
+      for (int j = 1; j < k; ++j) norm += m[k + j * d] * m[k + j * d];
+      x -= norm;
+    }
+    if (x <= 0.0) return false;
+    x = std::sqrt(x);
+    m[k + k * d] = x;
+    // Eigen: L(k+1:, k) = (a(k+1:, k) − L(k+1:, 0:k)·L(k, 0:k)ᵀ) / x, each
+    // product summed from column 0 on.
+    for (int i = k + 1; i < d; ++i) {
+      if (k > 0) {
+        double dot = m[i] * m[k];
+        for (int j = 1; j < k; ++j) dot += m[i + j * d] * m[k + j * d];
+        m[i + k * d] -= dot;
+      }
+      m[i + k * d] /= x;
+    }
+  }
+  for (int j = 0; j < d; ++j) {
+    for (int i = j; i < d; ++i) l[i + j * d] = m[i + j * d];
+  }
+  return true;
+}
+
+void SmallProposal(int d, const double* x, const double* l, const double* z, double* y) {
+  // Eigen adds column i of L, times z_i, to x in the order i = 0, 1, ...
+  for (int r = 0; r < d; ++r) {
+    double v = x[r];
+    for (int i = 0; i <= r; ++i) v += z[i] * l[r + i * d];
+    y[r] = v;
+  }
+}
+
+}  // namespace internal
+
 double EffectiveSampleSize(const Eigen::MatrixXd& chain) {
   CRED_CHECK_ARG(chain.rows() >= 1 && chain.cols() >= 1,
                  "the chain is empty (" << chain.rows() << "x" << chain.cols() << ")");
@@ -120,7 +166,9 @@ Belief BeliefSampler::Sample(int dim, const std::vector<Preference>& preferences
   Eigen::MatrixXd proposal_factor =
       o.initial_proposal_scale * Eigen::MatrixXd::Identity(dim, dim);  // Cholesky of C_t
   Eigen::MatrixXd covariance(dim, dim);
-  Eigen::LLT<Eigen::MatrixXd> llt(dim);
+  const bool small = dim <= internal::kSmallDim;
+  Eigen::LLT<Eigen::MatrixXd> llt(small ? 0 : dim);
+  Eigen::MatrixXd cholesky_work(small ? dim : 0, small ? dim : 0);
   Eigen::VectorXd z(dim), y(dim), delta(dim);
 
   Belief belief;
@@ -133,13 +181,22 @@ Belief BeliefSampler::Sample(int dim, const std::vector<Preference>& preferences
     if (t > o.adaptation_start && n >= 2) {
       covariance = (s_d / static_cast<double>(n - 1)) * scatter;
       covariance.diagonal().array() += s_d * o.epsilon;
-      llt.compute(covariance);
       // ε·I makes C_t positive definite in exact arithmetic; should rounding
       // still break the factorisation, keep the previous proposal.
-      if (llt.info() == Eigen::Success) proposal_factor = llt.matrixL();
+      if (small) {
+        internal::SmallCholesky(dim, covariance.data(), cholesky_work.data(),
+                                proposal_factor.data());
+      } else {
+        llt.compute(covariance);
+        if (llt.info() == Eigen::Success) proposal_factor = llt.matrixL();
+      }
     }
     for (int i = 0; i < dim; ++i) z[i] = draws.Normal();
-    y.noalias() = x + proposal_factor.triangularView<Eigen::Lower>() * z;
+    if (small) {
+      internal::SmallProposal(dim, x.data(), proposal_factor.data(), z.data(), y.data());
+    } else {
+      y.noalias() = x + proposal_factor.triangularView<Eigen::Lower>() * z;
+    }
     const double u = draws.UniformOpenClosed();
     bool accept = false;
     // The prior is uniform on the ball: outside it the density is zero.

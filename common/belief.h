@@ -36,6 +36,21 @@ struct Belief {
 // Throws InvalidArgument on an empty or non-finite chain.
 double EffectiveSampleSize(const Eigen::MatrixXd& chain);
 
+namespace internal {
+// The adaptive proposal's arithmetic for d ≤ kSmallDim, in the order of
+// operations of Eigen's (its unblocked LLT, and its triangular matrix-vector
+// product, one panel wide up to 8), so a chain is the same to the bit as
+// with Eigen, without the dynamic-size overhead (a sixth of a Sample at
+// d = 5). BeliefSampler uses Eigen's own beyond kSmallDim.
+constexpr int kSmallDim = 8;
+// The Cholesky factor of the d×d column-major `a` (its lower triangle read)
+// into the lower triangle of `l`, as Eigen::LLT computes it; false, with `l`
+// unchanged, where that fails (a pivot <= 0). `work` holds d² doubles.
+bool SmallCholesky(int d, const double* a, double* work, double* l);
+// y = x + L·z for the lower triangle of the d×d column-major `l`.
+void SmallProposal(int d, const double* x, const double* l, const double* z, double* y);
+}  // namespace internal
+
 class BeliefSampler {
  public:
   struct Options {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -155,6 +156,54 @@ TEST(BeliefSamplerTest, DeterministicPerSeed) {
   EXPECT_EQ(a.acceptance_rate, b.acceptance_rate);
   EXPECT_EQ(a.effective_sample_size, b.effective_sample_size);
   EXPECT_FALSE(a.samples.isApprox(c.samples));
+}
+
+// The small-d path must give the chain Eigen gives, to the bit: its
+// Cholesky factor and proposal step equal Eigen's on covariances like the
+// sampler's (a scatter of states in the ball, scaled, plus ε·I) and on
+// badly conditioned ones, and a matrix that is not positive definite fails
+// in both, leaving the factor as it was.
+TEST(BeliefSamplerTest, SmallDimensionArithmeticIsEigensToTheBit) {
+  std::mt19937_64 engine(7);
+  std::normal_distribution<double> normal;
+  int compared = 0;
+  for (int d = 1; d <= internal::kSmallDim; ++d) {
+    SCOPED_TRACE("d = " + std::to_string(d));
+    for (int trial = 0; trial < 2000; ++trial) {
+      const int states = 2 + trial % 300;
+      Eigen::MatrixXd points(states, d);
+      for (int i = 0; i < states; ++i) {
+        points.row(i) = 0.9 * RandomUnitVector(d, engine).transpose() *
+                        std::pow(std::abs(normal(engine)), 0.3 + (trial % 7) * 0.5);
+      }
+      const Eigen::MatrixXd centred = points.rowwise() - points.colwise().mean();
+      Eigen::MatrixXd covariance = (2.4 * 2.4 / d / (states - 1)) * (centred.transpose() * centred);
+      covariance.diagonal().array() += 2.4 * 2.4 / d * 1e-6;
+      const Eigen::LLT<Eigen::MatrixXd> llt(covariance);
+      ASSERT_EQ(llt.info(), Eigen::Success);
+      const Eigen::MatrixXd eigen_l = llt.matrixL();
+      Eigen::MatrixXd l = Eigen::MatrixXd::Zero(d, d), work(d, d);
+      ASSERT_TRUE(internal::SmallCholesky(d, covariance.data(), work.data(), l.data()));
+      ASSERT_EQ(l, eigen_l) << "trial " << trial;
+      const Eigen::VectorXd x =
+          Eigen::VectorXd::NullaryExpr(d, [&] { return 0.3 * normal(engine); });
+      const Eigen::VectorXd z = Eigen::VectorXd::NullaryExpr(d, [&] { return normal(engine); });
+      Eigen::VectorXd eigen_y(d), y(d);
+      eigen_y.noalias() = x + eigen_l.triangularView<Eigen::Lower>() * z;
+      internal::SmallProposal(d, x.data(), l.data(), z.data(), y.data());
+      ASSERT_EQ(y, eigen_y) << "trial " << trial;
+      ++compared;
+    }
+    if (d >= 2) {
+      Eigen::MatrixXd indefinite = Eigen::MatrixXd::Identity(d, d);
+      indefinite(1, 0) = indefinite(0, 1) = 1.5;
+      EXPECT_NE(Eigen::LLT<Eigen::MatrixXd>(indefinite).info(), Eigen::Success);
+      Eigen::MatrixXd l = Eigen::MatrixXd::Constant(d, d, 4.0), work(d, d);
+      EXPECT_FALSE(internal::SmallCholesky(d, indefinite.data(), work.data(), l.data()));
+      EXPECT_EQ(l, Eigen::MatrixXd::Constant(d, d, 4.0));
+    }
+  }
+  EXPECT_EQ(compared, 2000 * internal::kSmallDim);
 }
 
 TEST(BeliefSamplerTest, AcceptanceRateAndDiagnosticsAreSane) {
