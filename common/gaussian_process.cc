@@ -277,9 +277,6 @@ GaussianProcess::Summary GaussianProcess::Fit(const Eigen::MatrixXd& X,
     starts.push_back(start);
   }
 
-  // The problem owns its function; keep a view for the change of variables.
-  auto* objective = new NegativeLogLikelihood(this, num_scales);
-  const ceres::GradientProblem problem(objective);
   ceres::GradientProblemSolver::Options solver_options;
   solver_options.line_search_direction_type = ceres::LBFGS;
   solver_options.logging_type = ceres::SILENT;
@@ -292,26 +289,48 @@ GaussianProcess::Summary GaussianProcess::Fit(const Eigen::MatrixXd& X,
   solver_options.function_tolerance = 1e-12;
   solver_options.parameter_tolerance = 1e-10;
 
+  // The runs are independent: they share the cores (the fit is on the
+  // critical path of every guided suggestion), each with its own problem,
+  // and are compared below in start order, as one after another would be.
+  struct Run {
+    bool started = false;  // the kernel matrix at the start is positive definite
+    int iterations = 0;
+    bool scored = false;
+    double lml = 0.0;
+    Eigen::VectorXd log_scales;
+  };
+  std::vector<Run> runs(starts.size());
+  const int num_runs = static_cast<int>(starts.size());
+  ParallelFor(num_runs, std::min(num_runs, ResolveThreads(options_.num_threads)), [&](int r) {
+    // The problem owns its function; keep a view for the change of variables.
+    auto* objective = new NegativeLogLikelihood(this, num_scales);
+    const ceres::GradientProblem problem(objective);
+    Eigen::VectorXd u = objective->FromLogScales(starts[static_cast<size_t>(r)]);
+    double start_cost = 0.0;
+    Run& run = runs[static_cast<size_t>(r)];
+    if (!objective->Evaluate(u.data(), &start_cost, nullptr)) return;
+    run.started = true;
+    ceres::GradientProblemSolver::Summary solver_summary;
+    ceres::Solve(solver_options, problem, u.data(), &solver_summary);
+    run.iterations = static_cast<int>(solver_summary.iterations.size());
+    // Ceres leaves u at its best point; re-evaluate to guard the record.
+    run.log_scales = objective->ToLogScales(u);
+    run.scored = TryLogMarginalLikelihood(run.log_scales, &run.lml, nullptr);
+  });
+
   Summary summary;
   double best_lml = -std::numeric_limits<double>::infinity();
   Eigen::VectorXd best_log_scales;
-  for (const Eigen::VectorXd& start : starts) {
-    Eigen::VectorXd u = objective->FromLogScales(start);
-    double start_cost = 0.0;
-    if (!objective->Evaluate(u.data(), &start_cost, nullptr)) {
+  for (const Run& run : runs) {
+    if (!run.started) {
       ++summary.failed_runs;
       continue;
     }
-    ceres::GradientProblemSolver::Summary solver_summary;
-    ceres::Solve(solver_options, problem, u.data(), &solver_summary);
     ++summary.runs;
-    summary.iterations += static_cast<int>(solver_summary.iterations.size());
-    // Ceres leaves u at its best point; re-evaluate to guard the record.
-    const Eigen::VectorXd log_scales = objective->ToLogScales(u);
-    double lml = 0.0;
-    if (TryLogMarginalLikelihood(log_scales, &lml, nullptr) && lml > best_lml) {
-      best_lml = lml;
-      best_log_scales = log_scales;
+    summary.iterations += run.iterations;
+    if (run.scored && run.lml > best_lml) {
+      best_lml = run.lml;
+      best_log_scales = run.log_scales;
     }
   }
   if (summary.runs == 0 || !std::isfinite(best_lml)) {

@@ -48,8 +48,9 @@ class GaussianProcess {
     int max_iterations = 200;
     // Seeds the restart draws; Fit is deterministic for a given seed.
     std::uint64_t seed = 0;
-    // Threads for Predict on many points (0: one per core). The answer does
-    // not depend on it: every point is computed as with one thread.
+    // Threads for Fit's optimiser runs and for Predict on many points (0: one
+    // per core). The answer does not depend on it: every run and every point
+    // is computed as with one thread.
     int num_threads = 0;
   };
 
