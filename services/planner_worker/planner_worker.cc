@@ -1,6 +1,7 @@
 #include "services/planner_worker/planner_worker.h"
 
 #include <spdlog/spdlog.h>
+#include <sys/prctl.h>
 
 #include <chrono>
 #include <cmath>
@@ -33,6 +34,12 @@ PlannerWorker::PlannerWorker(Transport& transport, const Domain& domain, Options
   validator_.set_feature_dim(domain_.feature_dim());
   validator_.set_theta_dim(domain_.parameter_space().dim());
   queue_ = std::make_unique<WorkQueue>(options_.worker_id);
+  if (options_.sleep_plan_ms > 0) {
+    // A sleeping plan takes what it says: without this its sleep overran by
+    // up to the default 50 µs of timer slack, once per request, so a batch
+    // in single-plan requests paid it per plan and a whole one once.
+    queue_->Post([] { prctl(PR_SET_TIMERSLACK, 1000UL); });  // in ns
+  }
   // Throws TransportError naming the URL when it cannot be opened.
   requests_ = &transports_.For(options_.plan_url);
   subscription_ = requests_->Subscribe<plan_request_t>(
