@@ -5,9 +5,9 @@
 # namespace (needs root), with W planner workers whose plans take a fixed wall
 # time without using the CPU (cred-planner-worker --sleep-plan-ms X: X ms per
 # trajectory). It measures the pipeline, not the domains: rounds per second
-# and efficiency = (speed-up over W = 1) / W, for every X and W. Then the real
-# domains (navigation, tabletop, Lunar Lander) at W = 1 and 2 with their own
-# plans.
+# and efficiency = (speed-up over W = 1) / W, for every X and W, from the mean
+# of each session's round times in its database. Then the real domains
+# (navigation, tabletop, Lunar Lander) at W = 1 and 2 with their own plans.
 #
 #   tools/bench-scaling.sh [--rounds N] [--seed S] [--workers "1 2 4 8 16 32"]
 #                          [--plan-ms "5 20 100"] [--domain-workers "1 2"]
@@ -80,13 +80,17 @@ trap 'rm -rf "$tmp"' EXIT
 
 # session ID W LAUNCH_FILE CRED_RUN_ARGS...: one udpm session in its own
 # network namespace; its summary goes to $tmp/ID.fig as "ms/round planning
-# queueing messages queueing% messages%".
+# queueing messages queueing% messages%", the mean round time from the
+# session's database (cred run prints it to the millisecond, which resolves
+# W = 16's efficiency to only about 0.002).
 session() {
-  local id=$1 w=$2 launch=$3; shift 3
+  local id=$1 w=$2 launch=$3 ms; shift 3
   "$repo/tests/netns_run.sh" env CRED_BUILD_DIR="$bin" "$repo/deploy/launch.sh" \
     --workers "$w" --launch "$launch" --db "$tmp/$id.db" --logs "$tmp/logs-$id" "${plan_port[@]}" \
     -- --quiet --rounds "$rounds" --seed "$seed" "${bo_batch[@]}" "$@" >"$tmp/$id.out" 2>&1 &&
-    awk -f "$repo/tools/run-summary.awk" "$tmp/$id.out" >"$tmp/$id.fig"
+    ms=$(sqlite3 "$tmp/$id.db" "select printf('%.2f', avg(wall_ms)) from rounds") &&
+    [ -n "$ms" ] &&
+    awk -v ms="$ms" -f "$repo/tools/run-summary.awk" "$tmp/$id.out" >"$tmp/$id.fig"
 }
 
 # measure LABEL ID LAUNCH_FILE "W..." CRED_RUN_ARGS...: one line per W, and
@@ -109,9 +113,9 @@ measure() {
     awk -v label="$label" -v w="$w" -v ms="$ms" -v base="$base" -v p="$planning" \
         -v q="$queueing" -v m="$messages" -v s="$share" -v dat="$dat" 'BEGIN {
       speedup = base / ms
-      printf "%-24s %3d %9.1f %9.3f %8.2f %10.3f %9s %9s %9s %8s%%\n", label, w, ms,
+      printf "%-24s %3d %9.2f %9.3f %8.2f %10.4f %9s %9s %9s %8s%%\n", label, w, ms,
              1000 / ms, speedup, speedup / w, p, q, m, s
-      printf "%d %.1f %.4f %.3f %.4f %s %s %s %s\n", w, ms, 1000 / ms, speedup, speedup / w,
+      printf "%d %.2f %.4f %.3f %.4f %s %s %s %s\n", w, ms, 1000 / ms, speedup, speedup / w,
              p, q, m, s >> dat
     }'
   done
