@@ -84,11 +84,12 @@ void RemotePlanningBackend::OnHeartbeat(const heartbeat_t& beat) {
   }
   // Receive time, not the sender's clock: hosts' clocks may disagree.
   last_heard_utime_[beat.worker_id] = now;
-  if (std::string& url = plan_url_[beat.worker_id]; url != beat.plan_url || url.empty()) {
+  if (std::string& url = plan_url_[beat.worker_id]; url != beat.plan_url) {
     url = beat.plan_url;
     // Opened when announced, not at the first request (tens to hundreds of
     // µs each): a session's first requests go out as fast as the others.
-    // Should it fail, Send() says so and gives the worker no work.
+    // Should it fail, Send() says so and gives the worker no work. ("" is
+    // the session transport, open already.)
     try {
       transports_.For(url);
     } catch (const std::exception&) {
