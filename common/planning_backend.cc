@@ -63,17 +63,23 @@ std::vector<PlanSlice> SplitPlanJobsEvenly(const std::vector<PlanJob>& jobs, int
   return out;
 }
 
+std::vector<std::vector<Trajectory>> RunAndHandOver(PlanningBackend& backend,
+                                                    const std::vector<PlanJob>& jobs,
+                                                    const PlanStream::JobDone& on_done) {
+  std::vector<std::vector<Trajectory>> out = backend.Run(jobs);
+  if (on_done) {
+    for (size_t j = 0; j < out.size(); ++j) on_done(j, out[j]);
+  }
+  return out;
+}
+
 namespace {
 class CollectingStream : public PlanStream {
  public:
   explicit CollectingStream(PlanningBackend& backend) : backend_(backend) {}
   void Add(PlanJob job) override { jobs_.push_back(std::move(job)); }
   std::vector<std::vector<Trajectory>> Finish(const JobDone& on_done) override {
-    std::vector<std::vector<Trajectory>> out = backend_.Run(jobs_);
-    if (on_done) {
-      for (size_t j = 0; j < out.size(); ++j) on_done(j, out[j]);
-    }
-    return out;
+    return RunAndHandOver(backend_, jobs_, on_done);
   }
 
  private:

@@ -74,6 +74,12 @@ struct PlanSlice {
 // so slices come out in job order and, within a job, in row order.
 std::vector<PlanSlice> SplitPlanJobsEvenly(const std::vector<PlanJob>& jobs, int slots);
 
+// A stream's Finish for a batch planned whole: backend.Run(jobs), then
+// on_done (when set) for each job in order.
+std::vector<std::vector<Trajectory>> RunAndHandOver(PlanningBackend& backend,
+                                                    const std::vector<PlanJob>& jobs,
+                                                    const PlanStream::JobDone& on_done);
+
 // Runs jobs on a fixed pool of threads in this process.
 class LocalPlanningBackend : public PlanningBackend {
  public:

@@ -497,13 +497,7 @@ class RemotePlanningBackend::RemoteStream : public PlanStream {
   }
 
   std::vector<std::vector<Trajectory>> Finish(const JobDone& on_done) override {
-    if (collecting_) {
-      std::vector<std::vector<Trajectory>> out = b_.Run(collected_);
-      if (on_done) {
-        for (size_t j = 0; j < out.size(); ++j) on_done(j, out[j]);
-      }
-      return out;
-    }
+    if (collecting_) return RunAndHandOver(b_, collected_, on_done);
     const auto start = std::chrono::steady_clock::now();
     std::unique_lock<std::mutex> lock(b_.mutex_);
     return b_.CollectLocked(lock, parts_, jobs_, start, on_done);
