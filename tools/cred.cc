@@ -4,7 +4,6 @@
 // multi-process session whose other services run as their own processes
 // (deploy/launch.sh starts them all).
 
-#include <malloc.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
 
@@ -27,6 +26,7 @@
 #include <vector>
 
 #include "common/domain_fingerprint.h"
+#include "common/heap_retention.h"
 #include "common/planning_backend.h"
 #include "common/session_rerun.h"
 #include "common/session_store.h"
@@ -534,11 +534,8 @@ int Study(const StudyFlags& flags, TerminationWatch* termination_watch) {
 }  // namespace cred
 
 int main(int argc, char** argv) {
-  // Keep freed memory mapped: glibc would return a round's large buffers to
-  // the kernel (munmap, or trimming the heap's top) and fault them in again
-  // the next round, at about 8 µs a page on the VMs of docs/scaling.md.
-  mallopt(M_MMAP_THRESHOLD, 64 << 20);
-  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  // A round's large buffers are not faulted in again the next round.
+  cred::RetainFreedMemory();
   CLI::App app{"cred: Counterfactual Reasoning and Environment Design for active preference "
                "learning, as a pipeline of LCM services"};
   app.require_subcommand(1);

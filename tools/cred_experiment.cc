@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "common/check.h"
+#include "common/heap_retention.h"
 #include "common/planning_backend.h"
 #include "common/session_runner.h"
 #include "common/session_store.h"
@@ -272,6 +273,8 @@ int Run(const ExperimentFlags& flags) {
 }  // namespace cred
 
 int main(int argc, char** argv) {
+  // Its planning threads build a simulator world per rollout, as a worker does.
+  cred::RetainFreedMemory();
   CLI::App app{"cred-experiment: run every method of the paper against the K-means ground-truth "
                "users (one session per method x user x seed, in parallel), store every round in "
                "a SQLite results file (the recorder's schema) and the accuracy per round in a "

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <semaphore.h>
 
+#include "common/heap_retention.h"
+
 namespace cred {
 namespace {
 
@@ -22,6 +24,9 @@ void WaitForTerminationSignal() {
 
 int RunService(const std::string& name, const std::function<void(Transport&)>& body,
                const TransportFlags& flags) {
+  // Before the service's domain and transport allocate: a planner worker
+  // otherwise faults in its Box2D worlds' memory anew for every rollout.
+  RetainFreedMemory();
   sem_init(&g_stop, 0, 0);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);

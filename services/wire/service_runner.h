@@ -11,7 +11,8 @@
 
 namespace cred {
 
-// Opens the LCM transport (flags.url, default udpm), starts its dispatch
+// Keeps freed memory for the process's next allocations (RetainFreedMemory),
+// opens the LCM transport (flags.url, default udpm), starts its dispatch
 // thread, runs body (which returns when the service should stop), stops.
 // Returns the process exit status: 0, or 1 after printing the error.
 int RunService(const std::string& name, const std::function<void(Transport&)>& body,
