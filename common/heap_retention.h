@@ -9,8 +9,8 @@
 // before. Memory handed back is faulted in again by the next allocation, at
 // about 8 µs a page on the VMs of docs/scaling.md. A planner worker builds a
 // Box2D world for every Lunar Lander rollout (about 46 a plan) and freed
-// each one's blocks back to the kernel: about 750 page faults a plan, 12 %
-// of its planning time (docs/benchmarks.md).
+// each one's blocks back to the kernel: about 750 page faults a plan, 14 %
+// of its planning time (docs/scaling.md).
 
 #include <cstddef>
 

@@ -24,13 +24,13 @@ void WaitForTerminationSignal() {
 
 int RunService(const std::string& name, const std::function<void(Transport&)>& body,
                const TransportFlags& flags) {
-  // Before the service's domain and transport allocate: a planner worker
-  // otherwise faults in its Box2D worlds' memory anew for every rollout.
-  RetainFreedMemory();
   sem_init(&g_stop, 0, 0);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   try {
+    // Before the service's domain and transport allocate: a planner worker
+    // otherwise faults in its Box2D worlds' memory anew for every rollout.
+    RetainFreedMemory();
     LcmTransport transport(TransportOptionsFromFlags(flags, kDefaultUdpmUrl));
     transport.Start();
     body(transport);
