@@ -55,7 +55,8 @@ std::unique_ptr<Domain> MakeNavigation(const nlohmann::json& config) {
 std::unique_ptr<Domain> MakeLunarLander(const nlohmann::json& config) {
   static const std::vector<std::string> kKeys = {"name",           "seed",           "turbulence_power",
                                                  "default_wind_power", "cem_iterations", "cem_population",
-                                                 "cem_elites"};
+                                                 "cem_elites",     "search_velocity_iterations",
+                                                 "search_position_iterations"};
   for (auto it = config.begin(); it != config.end(); ++it) {
     CRED_CHECK_ARG(std::find(kKeys.begin(), kKeys.end(), it.key()) != kKeys.end(),
                    "unknown lunar-lander config key '" << it.key() << "'");
@@ -73,6 +74,12 @@ std::unique_ptr<Domain> MakeLunarLander(const nlohmann::json& config) {
       options.planner.population = GetInteger<int>(config.at("cem_population"), "cem_population");
     if (config.contains("cem_elites"))
       options.planner.elites = GetInteger<int>(config.at("cem_elites"), "cem_elites");
+    if (config.contains("search_velocity_iterations"))
+      options.planner.search_velocity_iterations =
+          GetInteger<int>(config.at("search_velocity_iterations"), "search_velocity_iterations");
+    if (config.contains("search_position_iterations"))
+      options.planner.search_position_iterations =
+          GetInteger<int>(config.at("search_position_iterations"), "search_position_iterations");
   } catch (const nlohmann::json::exception& e) {
     CRED_CHECK_ARG(false, "bad lunar-lander config " << config.dump() << ": " << e.what());
   }
@@ -124,7 +131,9 @@ nlohmann::json DefaultDomainConfig(const std::string& name) {
             {"default_wind_power", d.default_wind_power},
             {"cem_iterations", d.planner.iterations},
             {"cem_population", d.planner.population},
-            {"cem_elites", d.planner.elites}};
+            {"cem_elites", d.planner.elites},
+            {"search_velocity_iterations", d.planner.search_velocity_iterations},
+            {"search_position_iterations", d.planner.search_position_iterations}};
   }
   if (name == "tabletop") {
     const TabletopDomain::Options d;

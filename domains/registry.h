@@ -10,7 +10,8 @@
 //
 //   {"name": "lunar-lander", "seed": 0, "turbulence_power": 0.0,
 //    "default_wind_power": 10.0, "cem_iterations": 4, "cem_population": 12,
-//    "cem_elites": 4}
+//    "cem_elites": 4, "search_velocity_iterations": 12,
+//    "search_position_iterations": 4}
 //
 //   {"name": "tabletop", "vae": "<layout VAE weights file>",
 //    "features": "groups" | "objects", "chomp_waypoints": 32,

@@ -6,12 +6,22 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+#include <string>
+
 #include "domains/registry.h"
 
 namespace cred {
 namespace {
 
-std::string Of(const nlohmann::json& config) { return DomainFingerprint(*MakeDomain(config)); }
+// Memoised by the config's text: a Lunar Lander fingerprint costs a second
+// of plans (its feature ranges), and several checks share one.
+std::string Of(const nlohmann::json& config) {
+  static std::map<std::string, std::string> memo;
+  auto [it, inserted] = memo.try_emplace(config.dump());
+  if (inserted) it->second = DomainFingerprint(*MakeDomain(config));
+  return it->second;
+}
 
 TEST(DomainFingerprintTest, SameDomainSameFingerprintHoweverSpelled) {
   const std::string plain = Of({{"name", "navigation"}});
@@ -27,6 +37,20 @@ TEST(DomainFingerprintTest, AnotherMapOrOptionChangesIt) {
   EXPECT_NE(plain, Of({{"name", "navigation"}, {"length_unit_m", 25.0}}));
   EXPECT_NE(plain, Of({{"name", "lunar-lander"}}));
   EXPECT_NE(Of({{"name", "lunar-lander"}}), Of({{"name", "lunar-lander"}, {"seed", 1}}));
+}
+
+// The planner's search model is part of the domain: the cheaper search
+// tried on 24 December (4/2 Box2D iterations, CEM 3 iterations) plans other
+// landings than the default, and the defaults spelled out give the default's.
+TEST(DomainFingerprintTest, TheLunarLanderSearchModelIsPartOfIt) {
+  const std::string plain = Of({{"name", "lunar-lander"}});
+  EXPECT_EQ(plain, Of(DefaultDomainConfig("lunar-lander")));
+  EXPECT_NE(plain, Of({{"name", "lunar-lander"},
+                       {"cem_iterations", 3},
+                       {"search_velocity_iterations", 4},
+                       {"search_position_iterations", 2}}));
+  EXPECT_THROW(MakeDomain({{"name", "lunar-lander"}, {"search_velocity_iterations", 0}}), std::invalid_argument);
+  EXPECT_THROW(MakeDomain({{"name", "lunar-lander"}, {"search_position_iterations", "4"}}), std::invalid_argument);
 }
 
 }  // namespace

@@ -20,12 +20,13 @@ namespace {
 
 // Episodes of a hovering controller (the planner's typical load: airborne,
 // both engines working) in strong wind, restarted when one ends.
-// Argument: velocity iterations (position iterations a third of them).
+// Arguments: velocity and position iterations (Gymnasium's 180/60, the
+// planner's search model, and the cheaper search tried on 24 December).
 void BM_SimulatorSteps(benchmark::State& state) {
   LunarLanderSimulator::Options options;
   options.wind_power = 15.0;
   options.velocity_iterations = static_cast<int>(state.range(0));
-  options.position_iterations = std::max(1, options.velocity_iterations / 3);
+  options.position_iterations = static_cast<int>(state.range(1));
   auto sim = std::make_unique<LunarLanderSimulator>(options);
   int64_t steps = 0;
   for (auto _ : state) {
@@ -41,7 +42,10 @@ void BM_SimulatorSteps(benchmark::State& state) {
   }
   state.counters["steps/s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_SimulatorSteps)->Arg(LanderConstants::kVelocityIterations)->Arg(12);
+BENCHMARK(BM_SimulatorSteps)
+    ->Args({LanderConstants::kVelocityIterations, LanderConstants::kPositionIterations})
+    ->Args({LandingPlanner::Options().search_velocity_iterations, LandingPlanner::Options().search_position_iterations})
+    ->Args({4, 2});
 
 // Plan time per (θ, w) with the default planner, cycling through 16 fixed
 // (wind power, w) pairs so no single easy case is timed.
