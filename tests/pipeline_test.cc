@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <chrono>
 #include <memory>
 #include <thread>
@@ -495,6 +496,68 @@ TEST(PipelineTest, MalformedAndForeignMessagesAreRejectedWithoutACrash) {
   p.recorder->Flush();
   const SessionStore store = SessionStore::Open(db);
   EXPECT_EQ(store.LoadRounds("pipeline-hostile").size(), 4u);
+  EXPECT_EQ(store.CheckIntegrity(), "ok");
+}
+
+// The navigation domain with a bug: every plan's path starts at NaN. The
+// collector would refuse its queries, and an answer is awaited with no limit
+// by default, so the designer must catch such a query itself.
+class NanPathDomain : public Domain {
+ public:
+  explicit NanPathDomain(const Domain& inner) : inner_(inner) {}
+  std::string name() const override { return inner_.name(); }
+  const ParameterSpace& parameter_space() const override { return inner_.parameter_space(); }
+  const std::vector<std::string>& feature_names() const override { return inner_.feature_names(); }
+  Eigen::VectorXd default_theta() const override { return inner_.default_theta(); }
+  std::shared_ptr<const Environment> MakeEnvironment(const Eigen::VectorXd& theta) const override {
+    return inner_.MakeEnvironment(theta);
+  }
+  Trajectory Plan(const Environment& env, const Eigen::VectorXd& w) const override {
+    Trajectory t = inner_.Plan(env, w);
+    if (!t.path.empty()) t.path.front().x() = std::nan("");
+    return t;
+  }
+  std::vector<Trajectory> RandomRollouts(const Environment& env, int count, uint64_t seed) const override {
+    return inner_.RandomRollouts(env, count, seed);
+  }
+  Trajectory EpsilonGreedyRollout(const Environment& env, const Eigen::VectorXd& w, double epsilon,
+                                  uint64_t seed) const override {
+    return inner_.EpsilonGreedyRollout(env, w, epsilon, seed);
+  }
+  FeatureRanges feature_ranges() const override { return inner_.feature_ranges(); }
+  std::string DrawSvg(const Environment& env, const std::vector<const Trajectory*>& t) const override {
+    return inner_.DrawSvg(env, t);
+  }
+
+ private:
+  const Domain& inner_;
+};
+
+TEST(PipelineTest, AMalformedQueryOfTheDesignersOwnEndsTheSessionWithTheReason) {
+  const testing::TempDir dir("cred_pipeline_test");
+  const std::string db = dir.File("nan.db");
+  Pipeline p(db, 0);
+  const NanPathDomain buggy(*p.domain);
+  LocalPlanningBackend local(buggy, LocalPlanningBackend::Options{1});
+  Designer::Options options;
+  options.config = p.Config("pipeline-nan-path", 3, "CR", 1, 2);
+  Designer designer(p.transport, buggy, local, options);
+  designer.Start();
+  // Without the check the session would wait for an answer that never comes.
+  const Designer::Summary summary = designer.Wait(20000);
+  EXPECT_FALSE(summary.completed);
+  EXPECT_TRUE(summary.rounds.empty());
+  EXPECT_NE(summary.error.find("round 1: the query built is malformed"), std::string::npos) << summary.error;
+  EXPECT_NE(summary.error.find("path: NaN or infinite point"), std::string::npos) << summary.error;
+  EXPECT_EQ(p.collector->rejected(), 0);  // nothing malformed was published
+  ASSERT_TRUE(p.recorder->WaitForCommits(1, 0, 10000));
+  p.recorder->Flush();
+  const SessionStore store = SessionStore::Open(db);
+  const std::optional<SessionRecord> stored = store.LoadSession("pipeline-nan-path");
+  ASSERT_TRUE(stored.has_value());
+  EXPECT_EQ(stored->status, SessionStatus::kAborted);
+  EXPECT_NE(stored->end_detail.find("the query built is malformed"), std::string::npos) << stored->end_detail;
+  EXPECT_TRUE(store.LoadRounds("pipeline-nan-path").empty());
   EXPECT_EQ(store.CheckIntegrity(), "ok");
 }
 

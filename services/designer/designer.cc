@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <stdexcept>
 
 #include "common/domain_fingerprint.h"
 #include "services/wire/channels.h"
@@ -491,6 +492,12 @@ void Designer::BuildQuery(int round, const Belief& belief) {
     backend_.BeginRound(options_.config.session_id, round);
     Query query = prepared ? std::move(*prepared) : generator_.Generate(belief, round);
     const query_t message = ToMessage(query, stamper_.Make(options_.config.session_id, round));
+    // The collector refuses a malformed query, and an answer is awaited with
+    // no limit by default (a person may take their time): a query this
+    // designer would refuse itself (a domain's bug, a NaN in a path) ends the
+    // session with the reason instead of leaving it waiting.
+    if (const std::string bad = validator_.Check(message); !bad.empty())
+      throw std::runtime_error("the query built is malformed (" + bad + "); not published");
     std::vector<Preference> answers;
     {
       std::lock_guard<std::mutex> lock(mutex_);
