@@ -44,9 +44,9 @@ class LandingPlanner {
     // the last two iterations.
     double tolerance = 1e-3;
     // Solver iterations of the search model (full fidelity: 180/60). 4/2
-    // with 3 iterations costs a third less and scored as well, but CRED's
-    // Lunar Lander experiment then fell short of the paper at rounds 4 and 10
-    // (docs/domain-lunar-lander.md, "A cheaper search").
+    // with 3 iterations costs a third less and was as accurate over three
+    // seeds of CRED's Lunar Lander experiment; the experiments of the docs are
+    // of these defaults (docs/domain-lunar-lander.md, "A cheaper search").
     int search_velocity_iterations = 12;
     int search_position_iterations = 4;
     int replay_candidates = 4;  // best distinct candidates replayed at full fidelity
