@@ -51,6 +51,7 @@ TEST(DomainFingerprintTest, TheLunarLanderSearchModelIsPartOfIt) {
                        {"search_position_iterations", 2}}));
   EXPECT_THROW(MakeDomain({{"name", "lunar-lander"}, {"search_velocity_iterations", 0}}), std::invalid_argument);
   EXPECT_THROW(MakeDomain({{"name", "lunar-lander"}, {"search_position_iterations", "4"}}), std::invalid_argument);
+  EXPECT_THROW(MakeDomain({{"name", "lunar-lander"}, {"search_velocity_iterations", 5000}}), std::invalid_argument);
 }
 
 }  // namespace
