@@ -103,10 +103,10 @@ LunarLanderSimulator::LunarLanderSimulator(const Options& options)
                  "turbulence_power = " << options.turbulence_power << " is outside [0, 5]");
   CRED_CHECK_ARG(options.max_steps >= 1 && options.max_steps <= 1000000,
                  "max_steps = " << options.max_steps << " is outside [1, 1000000]");
-  CRED_CHECK_ARG(options.velocity_iterations >= 1 && options.velocity_iterations <= 1000 &&
-                     options.position_iterations >= 1 && options.position_iterations <= 1000,
+  CRED_CHECK_ARG(options.velocity_iterations >= 1 && options.velocity_iterations <= C::kMaxSolverIterations &&
+                     options.position_iterations >= 1 && options.position_iterations <= C::kMaxSolverIterations,
                  "solver iterations " << options.velocity_iterations << "/" << options.position_iterations
-                                      << " are outside [1, 1000]");
+                                      << " are outside [1, " << C::kMaxSolverIterations << "]");
   const uint64_t seed = options.seed;
   world_ = std::make_unique<b2World>(b2Vec2(0.0f, static_cast<float>(C::kGravity)));
   listener_ = std::make_unique<ContactListener>(this);

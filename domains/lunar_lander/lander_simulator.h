@@ -47,6 +47,9 @@ struct LanderConstants {
   static constexpr double kTouchdownY = kHelipadY + kLegDown;
   static constexpr int kVelocityIterations = 180;
   static constexpr int kPositionIterations = 60;
+  // The most solver iterations of either kind a simulator (or the planner's
+  // search model) accepts.
+  static constexpr int kMaxSolverIterations = 1000;
 };
 
 // The terrain of a seed: the chunk corners of the ground polyline.

@@ -43,10 +43,11 @@ LandingPlanner::LandingPlanner(const Options& options) : options_(options) {
   CRED_CHECK_ARG(o.elites >= 1 && o.elites <= o.population,
                  "elites = " << o.elites << " is outside [1, population = " << o.population << "]");
   CRED_CHECK_ARG(std::isfinite(o.tolerance) && o.tolerance >= 0.0, "tolerance = " << o.tolerance << " must be >= 0");
-  CRED_CHECK_ARG(o.search_velocity_iterations >= 1 && o.search_velocity_iterations <= 1000 &&
-                     o.search_position_iterations >= 1 && o.search_position_iterations <= 1000,
+  constexpr int kMax = LanderConstants::kMaxSolverIterations;
+  CRED_CHECK_ARG(o.search_velocity_iterations >= 1 && o.search_velocity_iterations <= kMax &&
+                     o.search_position_iterations >= 1 && o.search_position_iterations <= kMax,
                  "search solver iterations " << o.search_velocity_iterations << "/" << o.search_position_iterations
-                                             << " are outside [1, 1000]");
+                                             << " are outside [1, " << kMax << "]");
   CRED_CHECK_ARG(o.replay_candidates >= 1, "replay_candidates = " << o.replay_candidates << " must be >= 1");
   CRED_CHECK_ARG(std::isfinite(o.failure_penalty) && o.failure_penalty >= 0.0,
                  "failure_penalty = " << o.failure_penalty << " must be >= 0");
