@@ -9,9 +9,9 @@
 //    "max_length_factor": 1.2, "length_unit_m": 50.0}
 //
 //   {"name": "lunar-lander", "seed": 0, "turbulence_power": 0.0,
-//    "default_wind_power": 10.0, "cem_iterations": 4, "cem_population": 12,
-//    "cem_elites": 4, "search_velocity_iterations": 12,
-//    "search_position_iterations": 4}
+//    "default_wind_power": 10.0, "cem_iterations": 3, "cem_population": 12,
+//    "cem_elites": 4, "search_velocity_iterations": 4,
+//    "search_position_iterations": 2}
 //
 //   {"name": "tabletop", "vae": "<layout VAE weights file>",
 //    "features": "groups" | "objects", "chomp_waypoints": 32,

@@ -39,16 +39,17 @@ TEST(DomainFingerprintTest, AnotherMapOrOptionChangesIt) {
   EXPECT_NE(Of({{"name", "lunar-lander"}}), Of({{"name", "lunar-lander"}, {"seed", 1}}));
 }
 
-// The planner's search model is part of the domain: the cheaper search
-// tried on 24 December (4/2 Box2D iterations, CEM 3 iterations) plans other
-// landings than the default, and the defaults spelled out give the default's.
+// The planner's search model is part of the domain: the search model of the
+// experiments before 24 December (12/4 Box2D iterations, CEM 4 iterations)
+// plans other landings than the default, and the defaults spelled out give
+// the default's.
 TEST(DomainFingerprintTest, TheLunarLanderSearchModelIsPartOfIt) {
   const std::string plain = Of({{"name", "lunar-lander"}});
   EXPECT_EQ(plain, Of(DefaultDomainConfig("lunar-lander")));
   EXPECT_NE(plain, Of({{"name", "lunar-lander"},
-                       {"cem_iterations", 3},
-                       {"search_velocity_iterations", 4},
-                       {"search_position_iterations", 2}}));
+                       {"cem_iterations", 4},
+                       {"search_velocity_iterations", 12},
+                       {"search_position_iterations", 4}}));
   EXPECT_THROW(MakeDomain({{"name", "lunar-lander"}, {"search_velocity_iterations", 0}}), std::invalid_argument);
   EXPECT_THROW(MakeDomain({{"name", "lunar-lander"}, {"search_position_iterations", "4"}}), std::invalid_argument);
   EXPECT_THROW(MakeDomain({{"name", "lunar-lander"}, {"search_velocity_iterations", 5000}}), std::invalid_argument);

@@ -37,18 +37,18 @@ namespace cred {
 class LandingPlanner {
  public:
   struct Options {
-    int iterations = 4;     // CEM iterations at most
+    int iterations = 3;     // CEM iterations at most
     int population = 12;    // candidates per iteration
     int elites = 4;         // best candidates refitting the sampling distribution
     // Stop early once the best score has improved by less than this over
     // the last two iterations.
     double tolerance = 1e-3;
     // Solver iterations of the search model (full fidelity: 180/60). 4/2
-    // with 3 iterations costs a third less and was as accurate over three
-    // seeds of CRED's Lunar Lander experiment; the experiments of the docs are
-    // of these defaults (docs/domain-lunar-lander.md, "A cheaper search").
-    int search_velocity_iterations = 12;
-    int search_position_iterations = 4;
+    // with 3 CEM iterations costs a third less than the earlier 12/4 with 4
+    // and was as accurate over three seeds of CRED's Lunar Lander experiment
+    // (docs/domain-lunar-lander.md, "The search model's cost").
+    int search_velocity_iterations = 4;
+    int search_position_iterations = 2;
     int replay_candidates = 4;  // best distinct candidates replayed at full fidelity
     // Score penalty of a candidate whose touchdown is not soft in the search
     // model, plus 1 per metre it ends from the pad centre and per m/s of
