@@ -44,8 +44,9 @@ class LandingPlanner {
     // the last two iterations.
     double tolerance = 1e-3;
     // Solver iterations of the search model (full fidelity: 180/60). 4/2
-    // with 3 CEM iterations costs a third less than the earlier 12/4 with 4
-    // and was as accurate over three seeds of CRED's Lunar Lander experiment
+    // with 3 CEM iterations costs a third less than the earlier 12/4 with 4;
+    // over three seeds of CRED's Lunar Lander experiment its accuracy was the
+    // earlier one's within the spread, lower in the mean
     // (docs/domain-lunar-lander.md, "The search model's cost").
     int search_velocity_iterations = 4;
     int search_position_iterations = 2;
