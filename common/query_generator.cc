@@ -314,7 +314,10 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
         }
       });
       for (int i = 0; i < init; ++i) optimizer.Register(thetas[i], consider(thetas[i], first[i]));
-      // Then q at a time; each θ keeps the plan seed it has with q = 1.
+      // Then q at a time. For q > 1 a θ's plan seed depends on its index
+      // alone; q = 1 goes through the one-seed overload, which derives it once
+      // more (DeriveSeed(seed_of(0), 0)). Kept so that stored sessions rerun
+      // to the digit, though the two differ for the same θ.
       for (int i = init; i < budget;) {
         const int q = std::min(options_.bo_batch, budget - i);
         auto seed_of = [&](int j) { return DeriveSeed(DeriveSeed(round_seed, 1000 + i + j), 0); };
@@ -323,7 +326,7 @@ Query QueryGenerator::Generate(const Belief& belief, int round) {
         std::vector<std::optional<Scoring>> early(static_cast<size_t>(q));
         if (q == 1) {
           batch = optimizer.SuggestBatch(1);
-          next = Candidates(batch, weights, belief, {seed_of(0)}, &query.planning_ms);
+          next = Candidates(batch, weights, belief, seed_of(0), &query.planning_ms);
         } else {
           // Each point goes to the planners as soon as it is chosen, so they
           // plan the first while the kriging believer chooses the next.

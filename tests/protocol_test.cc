@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <filesystem>
 #include <sstream>
 
 #include <functional>
@@ -216,6 +217,28 @@ TEST_F(ProtocolTest, AResumedDesignerAsksOnlyTheRoundsNotStored) {
   EXPECT_EQ(s.rounds.size(), static_cast<size_t>(kRounds));
   EXPECT_EQ(p.collector->answered(), static_cast<int64_t>(kRounds - resumed))
       << "rounds already stored must not be asked again";
+  EXPECT_TRUE(Stored(db, "s") == *reference_);
+  EXPECT_EQ(SessionStore::Open(db).LoadSession("s")->status, SessionStatus::kCompleted);
+}
+
+TEST_F(ProtocolTest, ADesignerResumedWithEveryRoundStoredOnlyEndsTheSession) {
+  // As a designer SIGKILLed after the recorder stored the last round and
+  // before the session end: the database holds all rounds, status running.
+  const std::string db = dir_->File("all-stored.db");
+  std::filesystem::copy_file(dir_->File("reference.db"), db);
+  {
+    SessionStore store = SessionStore::Open(db);
+    store.FinishSession("s", SessionStatus::kInterrupted, 1, kRounds, "killed");
+    ASSERT_TRUE(store.ReopenSession("s"));
+  }
+  Pipeline p(db);
+  const std::vector<Designer::RoundReport> resume =
+      Designer::ReportsFromStore(SessionStore::Open(db).LoadRounds("s"));
+  ASSERT_EQ(resume.size(), static_cast<size_t>(kRounds));
+  const Designer::Summary s = p.Run(p.Config("s"), {}, resume);
+  ASSERT_TRUE(s.completed) << s.error;
+  EXPECT_EQ(s.rounds.size(), static_cast<size_t>(kRounds));
+  EXPECT_EQ(p.collector->answered(), 0) << "no round is left to ask";
   EXPECT_TRUE(Stored(db, "s") == *reference_);
   EXPECT_EQ(SessionStore::Open(db).LoadSession("s")->status, SessionStatus::kCompleted);
 }

@@ -201,7 +201,19 @@ void Designer::Start() {
                    : ", resumed after round " + std::to_string(options_.resume.size()),
                options_.fingerprint);
   transport_.Publish(channels::kSessionStart, announcement);
+  if (!options_.require_recorder) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    AllRoundsHeldLocked();
+  }
   watchdog_ = std::thread([this] { Watchdog(); });
+}
+
+bool Designer::AllRoundsHeldLocked() {
+  if (static_cast<int>(summary_.rounds.size()) < options_.config.rounds) return false;
+  // Resumed with every round stored (a designer killed between the last
+  // round's acknowledgement and the session end): only the end is left.
+  EndLocked(session_end_t::WHY_COMPLETED, "");
+  return true;
 }
 
 void Designer::OnHeartbeat(const heartbeat_t& beat) {
@@ -247,6 +259,7 @@ void Designer::OnAck(const ack_t& ack) {
       return;
     }
     SetPhase(Phase::kBelief);
+    if (AllRoundsHeldLocked()) return;
     if (pending_belief_) {
       const belief_t belief = std::move(*pending_belief_);
       pending_belief_.reset();

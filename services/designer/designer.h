@@ -159,6 +159,8 @@ class Designer {
   void SetPhase(Phase phase);
   void SendHistory(int from_answer);
   void EndLocked(int8_t why, const std::string& detail);
+  // Ends the session completed when every round is held already; true then.
+  bool AllRoundsHeldLocked();
   void Reject(const char* channel, const header_t& header, const std::string& reason);
   session_start_t AnnouncementLocked();
   void Watchdog();
