@@ -67,11 +67,12 @@ class LunarLanderDomain : public Domain {
   Trajectory EpsilonGreedyRollout(const Environment& env, const Eigen::VectorXd& w, double epsilon,
                                   uint64_t seed) const override;
   FeatureRanges feature_ranges() const override;
-  // 3: plans for random unit w differ by a median |wᵀΔΦ| of 0.34 (0.61 on
-  // the ideal envelope), navigation's routes by 1.76 at β = 1. At 3 CRED
-  // reaches the paper's accuracy; at 1 it falls short, at 10 random
-  // rollouts catch up with it (docs/domain-lunar-lander.md).
-  double likelihood_beta() const override { return 3.0; }
+  // 10: plans for random unit w differ by a median |wᵀΔΦ| of 0.34 (0.61 on
+  // the ideal envelope). The features are means over the descent where the
+  // paper's are sums over its steps, a likelihood sharper by their number.
+  // At 10 CRED reaches the paper's checkpoints over three seeds, at 3 not
+  // (docs/domain-lunar-lander.md).
+  double likelihood_beta() const override { return 10.0; }
   // Terrain, pad, a wind arrow scaled by θ, and trajectories A (blue, solid)
   // and B (magenta, dashed) with their touchdown points.
   std::string DrawSvg(const Environment& env, const std::vector<const Trajectory*>& trajectories) const override;

@@ -107,7 +107,7 @@ TEST(SessionConfigFromFlags, DefaultSessionIdsAreUnique) {
 // likelihood β (Lunar Lander's features are the coarser); --beta overrides it.
 TEST(SessionConfigFromFlags, TheLikelihoodBetaIsTheDomainsUnlessGiven) {
   for (const auto& [name, beta] : std::vector<std::pair<std::string, double>>{
-           {"navigation", 1.0}, {"lunar-lander", 3.0}}) {
+           {"navigation", 1.0}, {"lunar-lander", 10.0}}) {
     SCOPED_TRACE(name);
     const nlohmann::json config = {{"name", name}};
     const auto domain = MakeDomain(config);
