@@ -1,0 +1,39 @@
+# Regenerate the figures from lunar-lander-boltzmann-beta3.dat: cd to this directory, gnuplot lunar-lander-boltzmann-beta3.gp
+set terminal pngcairo size 1650,500
+set output 'lunar-lander-boltzmann-beta3.png'
+set multiplot layout 1,2 title "Lunar Lander, Boltzmann users (beta = 2), likelihood beta = 3 (24 December): reward accuracy, mean and 95 % confidence band across 10 users x 1 seed (not run: Ablations)"
+set xlabel 'round'
+set ylabel 'accuracy (Pearson r)'
+set grid
+set xrange [1:10]
+set yrange [*:1]
+set key bottom right
+set xtics 1
+set format x '%.0f'
+set style fill transparent solid 0.2 noborder
+set title 'Baselines'
+plot 'lunar-lander-boltzmann-beta3.dat' index 0 using 1:3:4 with filledcurves lc rgb '#d62728' notitle, 'lunar-lander-boltzmann-beta3.dat' index 0 using 1:2 with lines lw 2 lc rgb '#d62728' title 'CRED', \
+     'lunar-lander-boltzmann-beta3.dat' index 1 using 1:3:4 with filledcurves lc rgb '#9467bd' notitle, 'lunar-lander-boltzmann-beta3.dat' index 1 using 1:2 with lines lw 2 lc rgb '#9467bd' title 'MBP'
+set title 'Domain randomisation'
+plot 'lunar-lander-boltzmann-beta3.dat' index 0 using 1:3:4 with filledcurves lc rgb '#d62728' notitle, 'lunar-lander-boltzmann-beta3.dat' index 0 using 1:2 with lines lw 2 lc rgb '#d62728' title 'CRED', \
+     'lunar-lander-boltzmann-beta3.dat' index 2 using 1:3:4 with filledcurves lc rgb '#bcbd22' notitle, 'lunar-lander-boltzmann-beta3.dat' index 2 using 1:2 with lines lw 2 lc rgb '#bcbd22' title 'RR-DR'
+unset multiplot
+set terminal svg size 1650,500 dynamic
+set output 'lunar-lander-boltzmann-beta3.svg'
+set multiplot layout 1,2 title "Lunar Lander, Boltzmann users (beta = 2), likelihood beta = 3 (24 December): reward accuracy, mean and 95 % confidence band across 10 users x 1 seed (not run: Ablations)"
+set xlabel 'round'
+set ylabel 'accuracy (Pearson r)'
+set grid
+set xrange [1:10]
+set yrange [*:1]
+set key bottom right
+set xtics 1
+set format x '%.0f'
+set style fill transparent solid 0.2 noborder
+set title 'Baselines'
+plot 'lunar-lander-boltzmann-beta3.dat' index 0 using 1:3:4 with filledcurves lc rgb '#d62728' notitle, 'lunar-lander-boltzmann-beta3.dat' index 0 using 1:2 with lines lw 2 lc rgb '#d62728' title 'CRED', \
+     'lunar-lander-boltzmann-beta3.dat' index 1 using 1:3:4 with filledcurves lc rgb '#9467bd' notitle, 'lunar-lander-boltzmann-beta3.dat' index 1 using 1:2 with lines lw 2 lc rgb '#9467bd' title 'MBP'
+set title 'Domain randomisation'
+plot 'lunar-lander-boltzmann-beta3.dat' index 0 using 1:3:4 with filledcurves lc rgb '#d62728' notitle, 'lunar-lander-boltzmann-beta3.dat' index 0 using 1:2 with lines lw 2 lc rgb '#d62728' title 'CRED', \
+     'lunar-lander-boltzmann-beta3.dat' index 2 using 1:3:4 with filledcurves lc rgb '#bcbd22' notitle, 'lunar-lander-boltzmann-beta3.dat' index 2 using 1:2 with lines lw 2 lc rgb '#bcbd22' title 'RR-DR'
+unset multiplot
