@@ -28,6 +28,7 @@
 #include "services/planner_worker/planner_worker.h"
 #include "services/preference_collector/preference_collector.h"
 #include "services/recorder/recorder.h"
+#include "services/wire/channels.h"
 #include "services/wire/cli.h"
 #include "services/wire/transport.h"
 
@@ -241,6 +242,50 @@ TEST_F(ProtocolTest, ADesignerResumedWithEveryRoundStoredOnlyEndsTheSession) {
   EXPECT_EQ(p.collector->answered(), 0) << "no round is left to ask";
   EXPECT_TRUE(Stored(db, "s") == *reference_);
   EXPECT_EQ(SessionStore::Open(db).LoadSession("s")->status, SessionStatus::kCompleted);
+}
+
+// The same without a recorder (`cred run --no-recorder --resume`): the end is
+// sent at Start, nothing is asked, and the database is left as it was.
+TEST_F(ProtocolTest, ADesignerWithoutARecorderResumedWithEveryRoundOnlyEndsTheSession) {
+  const std::string db = dir_->File("all-stored-no-recorder.db");
+  std::filesystem::copy_file(dir_->File("reference.db"), db);
+  {
+    SessionStore store = SessionStore::Open(db);
+    store.FinishSession("s", SessionStatus::kInterrupted, 1, kRounds, "killed");
+    ASSERT_TRUE(store.ReopenSession("s"));
+  }
+  Pipeline p(db);
+  p.recorder.reset();
+  std::vector<session_end_t> ends;
+  std::mutex ends_mutex;
+  const SubscriptionId watch = p.transport.Subscribe<session_end_t>(
+      channels::kSessionEnd, [&](const session_end_t& end, const RawView&) {
+        std::lock_guard<std::mutex> lock(ends_mutex);
+        ends.push_back(end);
+      });
+  Designer::Options options;
+  options.config = p.Config("s");
+  options.fingerprint = p.fingerprint;
+  options.require_recorder = false;
+  options.deadline_ms = 30000;
+  options.resume = Designer::ReportsFromStore(SessionStore::Open(db).LoadRounds("s"));
+  ASSERT_EQ(options.resume.size(), static_cast<size_t>(kRounds));
+  Designer designer(p.transport, *p.domain, *p.backend, options);
+  designer.Start();
+  const Designer::Summary s = designer.Wait(20000);
+  p.transport.Unsubscribe(watch);
+  ASSERT_TRUE(s.completed) << s.error;
+  EXPECT_EQ(s.rounds.size(), static_cast<size_t>(kRounds));
+  EXPECT_EQ(p.collector->answered(), 0) << "no round is left to ask";
+  {
+    std::lock_guard<std::mutex> lock(ends_mutex);
+    ASSERT_EQ(ends.size(), 1u);
+    EXPECT_EQ(ends[0].why, session_end_t::WHY_COMPLETED);
+    EXPECT_EQ(ends[0].rounds_completed, kRounds);
+  }
+  EXPECT_TRUE(Stored(db, "s") == *reference_);
+  EXPECT_EQ(SessionStore::Open(db).LoadSession("s")->status, SessionStatus::kRunning)
+      << "nothing stores the end without a recorder";
 }
 
 TEST_F(ProtocolTest, TheRecorderRefusesAConflictingRerunAndACompletedSession) {
