@@ -309,8 +309,9 @@ int main(int argc, char** argv) {
                  "paper's sequential BO)")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
-  app.add_option("--beta", f.beta, "Likelihood β of the belief and the information gain (default: the domain's, 3 on "
-                 "lunar-lander, 1 on navigation and tabletop)")
+  app.add_option("--beta", f.beta,
+                 "Likelihood β of the belief and the information gain (default: the domain's, " +
+                     std::string(cred::kLikelihoodBetaDefaults) + ")")
       ->check(CLI::PositiveNumber);
   app.add_option("--jobs", f.jobs, "Sessions run at once (default: one per core)")
       ->check(CLI::Range(1, 1024));

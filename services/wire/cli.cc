@@ -156,8 +156,8 @@ void AddSessionFlags(CLI::App& app, SessionFlags* f) {
       ->check(CLI::Range(2, 512));
   app.add_option("--beta", f->beta,
                  "Rationality β of the Boltzmann likelihood the belief and the information gain "
-                 "assume (default: the domain's, Domain::likelihood_beta: 10 on lunar-lander, 1 on "
-                 "navigation and tabletop)")
+                 "assume (default: the domain's, Domain::likelihood_beta: " +
+                     std::string(kLikelihoodBetaDefaults) + ")")
       ->check(CLI::PositiveNumber);
   app.add_option("--evaluations", f->evaluations,
                  "Environments evaluated per round by BO / randomisation (default 30)")

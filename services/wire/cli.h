@@ -44,6 +44,10 @@ void CheckPlanUrlFlag(const TransportFlags& flags, const std::string& plan_url);
 // The LCM URL for multi-process sessions: host-only (ttl=0), so a session
 // stays off the lab network unless a deployment asks for ttl=1 (docs/deploy.md).
 inline constexpr char kDefaultUdpmUrl[] = "udpm://239.255.76.67:7667?ttl=0";
+// Each domain's likelihood β (Domain::likelihood_beta), as the --beta help of
+// `cred run` and cred-experiment states it; cli_test checks it against the
+// domains, so the help cannot drift from them.
+inline constexpr char kLikelihoodBetaDefaults[] = "10 on lunar-lander, 1 on navigation, 1 on tabletop";
 
 struct SessionFlags {
   std::string method = "CRED";

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <set>
+#include <sstream>
+#include <string>
 
 #include "common/check.h"
 #include "domains/registry.h"
@@ -123,6 +125,21 @@ TEST(SessionConfigFromFlags, TheLikelihoodBetaIsTheDomainsUnlessGiven) {
     EXPECT_EQ(c.belief.beta, 0.5);
     EXPECT_EQ(c.generator.beta, 0.5);
   }
+}
+
+// The --beta help of `cred run` and cred-experiment names every domain's β.
+TEST(SessionFlags, TheBetaHelpStatesEachDomainsLikelihoodBeta) {
+  const std::string help = kLikelihoodBetaDefaults;
+  for (const std::string name : {"navigation", "lunar-lander", "tabletop"}) {
+    const auto domain = MakeDomain(nlohmann::json{{"name", name}});
+    std::ostringstream stated;
+    stated << domain->likelihood_beta() << " on " << name;
+    EXPECT_THAT(help, HasSubstr(stated.str()));
+  }
+  CLI::App app;
+  SessionFlags flags;
+  AddSessionFlags(app, &flags);
+  EXPECT_THAT(app.help(), HasSubstr(help));
 }
 
 }  // namespace
