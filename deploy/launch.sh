@@ -72,7 +72,7 @@ while [ $# -gt 0 ]; do
     --no-restart) supervise=0; shift ;;
     --resume) resume=1; shift ;;
     --session) resume_session=${2:?}; shift 2 ;;
-    -h|--help) sed -n '2,41p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; exit 0 ;;
     --) shift; break ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac

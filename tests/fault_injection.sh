@@ -10,7 +10,8 @@
 #
 #   tests/netns_run.sh tests/fault_injection.sh BUILD_DIR [options]
 #
-#   --trials N       trials per fault kind (default 1: the CI size)
+#   --trials N       trials of each loss, kill and abort fault (default 1: the CI
+#                    size); the mistakes and forged trials run once
 #   --rounds R       rounds per session (default 8)
 #   --loss LIST      loss probabilities to try (default 0.01,0.05,0.20)
 #   --only LIST      fault kinds to run: loss,kill,abort,mistakes,forged (default all)
@@ -20,7 +21,11 @@
 # trial failed. QUIET= (empty) in the environment shows the designer's info log. The figures of the closing notes come from --trials 20 / 50.
 set -uo pipefail
 
-build=${1:?usage: fault_injection.sh BUILD_DIR [options]}
+case ${1:-} in
+  -h|--help) awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; exit 0 ;;
+  ""|-*) echo "usage: fault_injection.sh BUILD_DIR [options] (see --help)" >&2; exit 2 ;;
+esac
+build=$1
 shift
 trials=1
 rounds=8
@@ -34,7 +39,7 @@ while [ $# -gt 0 ]; do
     --loss) losses=${2:?}; shift 2 ;;
     --only) only=${2:?}; shift 2 ;;
     --keep) keep=${2:?}; shift 2 ;;
-    -h|--help) sed -n '2,20p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; exit 0 ;;
     *) echo "fault_injection: unknown option '$1'" >&2; exit 2 ;;
   esac
 done

@@ -22,7 +22,11 @@
 # grew past the bound. The closing note's figures: --rate 10000 --seconds 60.
 set -uo pipefail
 
-build=${1:?usage: flood_test.sh BUILD_DIR [options]}
+case ${1:-} in
+  -h|--help) awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; exit 0 ;;
+  ""|-*) echo "usage: flood_test.sh BUILD_DIR [options] (see --help)" >&2; exit 2 ;;
+esac
+build=$1
 shift
 rate=1000
 seconds=10
@@ -36,7 +40,7 @@ while [ $# -gt 0 ]; do
     --rounds) rounds=${2:?}; shift 2 ;;
     --max-growth) max_growth_mib=${2:?}; shift 2 ;;
     --keep) keep=${2:?}; shift 2 ;;
-    -h|--help) sed -n '2,22p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; exit 0 ;;
     *) echo "flood_test: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -149,11 +153,12 @@ fi
 while read -r s kib; do
   [ "${kib:-0}" -gt "${rss_peak[$s]}" ] && rss_peak[$s]=$kib
 done <"$work/rss.txt"
+declare -A rss_after
+for s in "${services[@]}"; do rss_after[$s]=$(rss_kib "${pid[$s]}"); done
 
 # ------------------------------------------------------------- what is left
 for p in "${pid[@]}"; do kill -TERM "$p" 2>/dev/null; done
 wait 2>/dev/null
-declare -A rss_after
 expected=$((session_count))
 sessions=$(sqlite3 "$db" "select count(*) from sessions")
 foreign=$(sqlite3 "$db" "select count(*) from sessions where id not in ('reference', 'after')
@@ -174,10 +179,11 @@ unbound=$(sqlite3 "$db" "select count(*) from messages where session_id is not n
 
 grep -h 'flood published' "$work/forger.log"
 echo "sessions under the flood: $completed of $k completed with the reference rounds"
-printf '%-10s %12s %12s %12s\n' service 'RSS before' 'peak during' growth
+printf '%-10s %12s %12s %12s %12s\n' service 'RSS before' 'peak during' 'after' growth
 for s in "${services[@]}"; do
   growth=$(( (rss_peak[$s] - rss_before[$s]) / 1024 ))
-  printf '%-10s %9d KiB %9d KiB %8d MiB\n' "$s" "${rss_before[$s]}" "${rss_peak[$s]}" "$growth"
+  printf '%-10s %9d KiB %9d KiB %9d KiB %8d MiB\n' "$s" "${rss_before[$s]}" "${rss_peak[$s]}" \
+    "${rss_after[$s]}" "$growth"
   [ "$growth" -gt "$max_growth_mib" ] && fail "$s grew by $growth MiB (bound $max_growth_mib)"
 done
 grep -h 'dropped .* unsigned' "$work"/recorder.log | tail -n 1 | sed 's/^.*recorder:/recorder:/'

@@ -11,7 +11,11 @@
 #   --evaluations E   environments per round (default 30, the session default)
 #   --out FILE        the samples as CSV (round, process, rss_kb)
 set -euo pipefail
-build=${1:?usage: soak_session.sh BUILD_DIR [options]}
+case ${1:-} in
+  -h|--help) awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; exit 0 ;;
+  ""|-*) echo "usage: soak_session.sh BUILD_DIR [options] (see --help)" >&2; exit 2 ;;
+esac
+build=$1
 shift
 rounds=1000
 warmup=100
@@ -23,7 +27,7 @@ while [ $# -gt 0 ]; do
     --warmup) warmup=${2:?}; shift 2 ;;
     --evaluations) evaluations=${2:?}; shift 2 ;;
     --out) out=${2:?}; shift 2 ;;
-    -h|--help) sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; exit 0 ;;
     *) echo "soak_session: unknown option '$1'" >&2; exit 2 ;;
   esac
 done

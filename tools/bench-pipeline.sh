@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Round time of the same CRED session (same seed: identical queries and
-# answers) run three ways, for W = 1 and 2 planner workers:
+# answers) run four ways, for W = 1 and 2 planner workers:
 #   local   in one process, planning on W threads of the designer (no plan messages)
 #   memq    in one process, W planner-worker services over LCM memq://
 #   udpm    one process per service over udpm:// (deploy/launch.sh), inside a
@@ -28,7 +28,7 @@ while [ $# -gt 0 ]; do
     --rounds) rounds=${2:?}; shift 2 ;;
     --seed) seed=${2:?}; shift 2 ;;
     --modes) modes=${2:?}; shift 2 ;;
-    -h|--help) sed -n '2,19p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; exit 0 ;;
     --) shift; break ;;
     *) echo "bench-pipeline: unknown option '$1'" >&2; exit 2 ;;
   esac
