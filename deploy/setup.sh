@@ -4,7 +4,7 @@
 # test suite. Idempotent: packages already present are not reinstalled and an
 # existing build directory is reused.
 #
-#   deploy/setup.sh              install what is missing and build
+#   deploy/setup.sh [build]      install what is missing and build
 #   deploy/setup.sh run [ARGS]   ... then `cred run ARGS` (a full CRED session)
 #   deploy/setup.sh test         ... then the whole test suite (ctest), and a
 #                                short run of every fuzz harness with clang in
@@ -25,7 +25,7 @@ say() { printf 'setup: %s\n' "$*"; }
 die() { printf 'setup: error: %s\n' "$*" >&2; exit 1; }
 
 usage() {
-  sed -n '2,15p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+  awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"
 }
 
 mode=build
@@ -34,7 +34,8 @@ if [ $# -gt 0 ]; then
     run|test) mode=$1; shift ;;
     build) shift ;;
     -h|--help) usage; exit 0 ;;
-    *) usage >&2; die "unknown command '$1' (expected run, test or nothing)" ;;
+    *) usage >&2; printf "setup: error: unknown command '%s' (expected build, run, test or nothing)\n" "$1" >&2
+       exit 2 ;;
   esac
 fi
 if [ "$mode" = test ] && [ $# -gt 0 ]; then
@@ -87,7 +88,7 @@ fuzz() {
   cmake --build "$fuzz_dir" --target cred_fuzzers -j "$jobs" \
     || { say "error: fuzz build failed"; return 1; }
   # 2 s each (libFuzzer adds about 1.5 s of start and stop to each) keeps the
-  # 15 harnesses within a minute.
+  # 16 harnesses within a minute.
   say "replaying the fuzz regressions and fuzzing every harness for 2 s"
   "$repo/tests/fuzz/run_fuzzers.sh" --build "$fuzz_dir" --seconds 2
 }

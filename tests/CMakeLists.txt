@@ -34,6 +34,12 @@ foreach(test_source ${cred_integration_tests})
   set_tests_properties(cred_${test_name} PROPERTIES TIMEOUT 900)
 endforeach()
 
+# Every executable's and script's --help exits 0, and a bad flag exits 2 with
+# a message naming it (tests/cli_exit_test.sh).
+add_test(NAME cred_cli_exit_test
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_exit_test.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(cred_cli_exit_test PROPERTIES TIMEOUT 120)
+
 # The launcher of deploy/ end to end (needs the sqlite3 command, deploy/packages.txt).
 add_test(NAME cred_launcher_test
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh

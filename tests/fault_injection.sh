@@ -23,7 +23,7 @@ set -uo pipefail
 
 case ${1:-} in
   -h|--help) awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "${BASH_SOURCE[0]}"; exit 0 ;;
-  ""|-*) echo "usage: fault_injection.sh BUILD_DIR [options] (see --help)" >&2; exit 2 ;;
+  ""|-*) echo "usage: fault_injection.sh BUILD_DIR [options] (got '${1:-}'; see --help)" >&2; exit 2 ;;
 esac
 build=$1
 shift

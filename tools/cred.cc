@@ -27,6 +27,7 @@
 
 #include "common/domain_fingerprint.h"
 #include "common/heap_retention.h"
+#include "common/parse_flags.h"
 #include "common/planning_backend.h"
 #include "common/session_rerun.h"
 #include "common/session_store.h"
@@ -578,7 +579,9 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--deadline-s", run.deadline_s,
                       "End the session as aborted, with the reason, when a service it needs "
                       "(belief sampler, recorder, planner workers, a silent preference collector) "
-                      "makes no progress for this long; it is named after 3 s. 0: never")
+                      "makes no progress for this long; it is named after 3 s. 0: never for the sampler, "
+                      "recorder and collector, while plans still fail after 10 s without a live "
+                      "planner worker (over udpm: 30 s for the first to announce itself)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 86400.0));
   run_cmd->add_option("--answer-timeout-s", run.answer_timeout_s,
@@ -628,7 +631,8 @@ int main(int argc, char** argv) {
   rerun_cmd->add_option("--workers", rerun.workers, "Planning threads (default: one per core)")
       ->check(CLI::Range(1, 256));
   rerun_cmd->add_option("--tolerance", rerun.tolerance,
-                        "Relative difference allowed between recorded and recomputed doubles")
+                        "Difference allowed between a recorded double a and its recomputed b: "
+                        "|a - b| / max(1, |a|), so relative above 1 and absolute below")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
   cred::StudyFlags study;
@@ -700,7 +704,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return cred::ParseErrorStatus(app, e);
   }
   try {
     cred::TerminationWatch termination_watch;  // before any thread starts

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "common/check.h"
+#include "common/parse_flags.h"
 #include "common/session_config.h"
 #include "common/session_store.h"
 #include "domains/registry.h"
@@ -121,10 +122,11 @@ int main(int argc, char** argv) {
       ->excludes(map_option);
   app.add_option("--city-seed", city_seed, "seed of the synthetic city")->capture_default_str();
   app.add_option("--start", start, "start: OSM node id or LAT,LON (nearest intersection); default: "
-                                   "the intersection farthest from the mean "
-                                   "position of all intersections");
+                                   "the intersection farthest from the mean position of all "
+                                   "intersections, among those off dead-end stubs (the street "
+                                   "graph's 2-core)");
   app.add_option("--goal", goal, "goal: OSM node id or LAT,LON; default: the intersection farthest "
-                                 "from the start");
+                                 "from the start, off dead-end stubs too");
   app.add_option("--terrain-set", terrain_set, "terrain set: default (features paved, grass, asphalt, "
                                                "concrete; brick on the map, implied by the length) "
                                                "or full (brick a feature too)")
@@ -145,7 +147,7 @@ int main(int argc, char** argv) {
       ->excludes(wa_option);
   app.add_option("--wb", wb, "weights of trajectory B (needs A: --wa or --user-study)")->delimiter(',');
   app.add_option("-o,--output", output, "SVG file to write")->required();
-  CLI11_PARSE(app, argc, argv);
+  if (const int status = cred::ParseFlags(app, argc, argv); status >= 0) return status;
 
   if (!db.empty()) {
     try {

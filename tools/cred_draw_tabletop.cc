@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "common/check.h"
+#include "common/parse_flags.h"
 #include "tools/vector_text.h"
 #include "domains/tabletop/tabletop_domain.h"
 #include "domains/tabletop/tabletop_picture.h"
@@ -43,7 +44,7 @@ int main(int argc, char** argv) {
   app.add_option("--png", png_path, "MuJoCo picture (PNG) to write");
   app.add_option("--width", width, "PNG width, pixels")->capture_default_str()->check(CLI::Range(16, 8192));
   app.add_option("--height", height, "PNG height, pixels")->capture_default_str()->check(CLI::Range(16, 8192));
-  CLI11_PARSE(app, argc, argv);
+  if (const int status = cred::ParseFlags(app, argc, argv); status >= 0) return status;
 
   try {
     CRED_CHECK_ARG(!svg_path.empty() || !png_path.empty(), "nothing to write: give --svg and/or --png");

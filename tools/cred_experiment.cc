@@ -23,6 +23,7 @@
 
 #include "common/check.h"
 #include "common/heap_retention.h"
+#include "common/parse_flags.h"
 #include "common/planning_backend.h"
 #include "common/session_runner.h"
 #include "common/session_store.h"
@@ -284,7 +285,8 @@ int main(int argc, char** argv) {
   app.add_option("--methods", f.methods,
                  "Methods, comma-separated (default: all eight: CRED, CR, CR-DR, RR, RR-DR, MBP, "
                  "MBP-ED, MBP-DR)")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(cred::MethodNameValidator());
   app.add_option("--users", f.users, "Simulated users: the first N of the 10 K-means ground truths")
       ->capture_default_str()
       ->check(CLI::Range(1, 10));
@@ -324,7 +326,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return cred::ParseErrorStatus(app, e);
   }
   f.progress = !no_progress;
   try {

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <string>
 
+#include "common/parse_flags.h"
 #include "common/session_store.h"
 #include "services/recorder/lcm_log.h"
 #include "services/wire/message_authenticator.h"
@@ -91,7 +92,8 @@ int main(int argc, char** argv) {
       "database, through the recorder's own code: the same checks, rounds and completeness rule "
       "(a session is completed only if every round 1..N is stored, else incomplete with the "
       "missing rounds). Prints what it found. Exit status 0 when every session found is "
-      "completed, 3 when one is not (running, incomplete, interrupted, aborted), 1 on an error");
+      "completed, 3 when one is not (running, incomplete, interrupted, aborted) or the log holds "
+      "none, 2 on a bad flag, 1 on an error");
   import_cmd->add_option("log", log, "The LCM log file")->required();
   import_cmd->add_option("--db", import_options.db_path,
                          "Session database to write (created if absent; existing rounds are kept "
@@ -105,7 +107,7 @@ int main(int argc, char** argv) {
                        "Take signed messages without checking their signatures (the key of a "
                        "deploy/launch.sh session is removed when it ends)");
 
-  CLI11_PARSE(app, argc, argv);
+  if (const int status = cred::ParseFlags(app, argc, argv); status >= 0) return status;
   try {
     if (*export_cmd) {
       if (all && !export_options.session_id.empty()) {

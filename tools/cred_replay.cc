@@ -11,6 +11,7 @@
 #include <iostream>
 
 #include "common/check.h"
+#include "common/parse_flags.h"
 #include "common/session_store.h"
 #include "services/wire/cli.h"
 #include "services/recorder/session_replay.h"
@@ -76,7 +77,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 100));
   cred::AddTransportFlags(app, &transport_flags,
                           std::string("to publish on; default ") + cred::kDefaultUdpmUrl);
-  CLI11_PARSE(app, argc, argv);
+  if (const int status = cred::ParseFlags(app, argc, argv); status >= 0) return status;
   options.max_bytes_per_s = 1e6 * max_rate_mb;
   options.heartbeats = !no_heartbeats;
   options.confirm = !no_confirm;

@@ -31,6 +31,7 @@
 
 #include "common/check.h"
 #include "common/method.h"
+#include "common/parse_flags.h"
 #include "common/statistics.h"
 #include "common/study_store.h"
 
@@ -836,7 +837,7 @@ int RunStudy(const ReportFlags& flags) {
 int main(int argc, char** argv) {
   CLI::App app{"cred-report: figures (PNG and SVG, via gnuplot) and a table from "
                "cred-experiment's CSV: accuracy versus round, mean with a 95 % confidence band "
-               "across users, one panel per experiment (baselines, ablations, domain "
+               "across sessions (users × seeds), one panel per experiment (baselines, ablations, domain "
                "randomisation).\n"
                "cred-report --study --db FILE [--study-id ID] -o PREFIX: a user study's analysis "
                "from its session database (read only): per task, measure (reward correlation = "
@@ -875,7 +876,7 @@ int main(int argc, char** argv) {
       }
     }
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return cred::ParseErrorStatus(app, e);
   }
   f.plot = !table_only;
   try {

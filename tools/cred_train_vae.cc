@@ -8,6 +8,7 @@
 #include <exception>
 #include <string>
 
+#include "common/parse_flags.h"
 #include "domains/tabletop/layout_vae.h"
 
 int main(int argc, char** argv) {
@@ -47,7 +48,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--latent", model.latent_dim, "Latent dimension (ignored with --init)")
       ->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  if (const int status = cred::ParseFlags(app, argc, argv); status >= 0) return status;
 
   try {
     cred::LayoutVae vae = init.empty() ? cred::LayoutVae(model) : cred::LayoutVae::Load(init);

@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "common/parse_flags.h"
 #include "services/belief_sampler/belief_sampler_service.h"
 #include "services/wire/service_runner.h"
 
@@ -13,7 +14,7 @@ int main(int argc, char** argv) {
   cred::AddTransportFlags(app, &transport_flags, std::string("default ") + cred::kDefaultUdpmUrl);
   app.add_option("--session", options.session_filter,
                  "Serve only this session id (default: the first session announced, until it ends or its designer is silent for 15 s)");
-  CLI11_PARSE(app, argc, argv);
+  if (const int status = cred::ParseFlags(app, argc, argv); status >= 0) return status;
   return cred::RunService("cred-belief-sampler", [&](cred::Transport& transport) {
     cred::BeliefSamplerService service(transport, options);
     cred::WaitForTerminationSignal();

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "common/parse_flags.h"
 #include "domains/registry.h"
 #include "services/wire/cli.h"
 #include "services/planner_worker/planner_worker.h"
@@ -33,7 +34,7 @@ int main(int argc, char** argv) {
                  "the worker sleeps for the rest); 0: off")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 600000.0));
-  CLI11_PARSE(app, argc, argv);
+  if (const int status = cred::ParseFlags(app, argc, argv); status >= 0) return status;
   return cred::RunService("cred-planner-worker", [&](cred::Transport& transport) {
     cred::CheckPlanUrlFlag(transport_flags, options.plan_url);
     const auto domain = cred::MakeDomain(cred::DomainConfigFromFlags(domain_flags));

@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "common/parse_flags.h"
 #include "services/preference_collector/preference_collector.h"
 #include "services/wire/service_runner.h"
 
@@ -28,7 +29,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0, 3600000));
   cred::AddWebCollectorFlags(app, &options.web, &options.page);
-  CLI11_PARSE(app, argc, argv);
+  if (const int status = cred::ParseFlags(app, argc, argv); status >= 0) return status;
   if (user == "terminal") options.mode = cred::PreferenceCollector::Options::Mode::kTerminal;
   if (user == "web") options.mode = cred::PreferenceCollector::Options::Mode::kWeb;
   return cred::RunService("cred-preference-collector", [&](cred::Transport& transport) {

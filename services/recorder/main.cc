@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "common/parse_flags.h"
 #include "services/recorder/recorder.h"
 #include "services/wire/service_runner.h"
 
@@ -17,7 +18,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--session", options.session_id, "Record only this session id (default: all)");
   app.add_flag("!--no-raw", options.keep_raw_messages, "Do not keep the raw messages");
-  CLI11_PARSE(app, argc, argv);
+  if (const int status = cred::ParseFlags(app, argc, argv); status >= 0) return status;
   return cred::RunService("cred-recorder", [&](cred::Transport& transport) {
     cred::Recorder recorder(transport, options);
     cred::WaitForTerminationSignal();

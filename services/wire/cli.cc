@@ -9,6 +9,7 @@
 
 #include "common/check.h"
 #include "common/domain.h"
+#include "common/method.h"
 #include "domains/registry.h"
 #include "services/wire/messages.h"
 #include "services/wire/transport_pool.h"
@@ -128,10 +129,25 @@ void CheckPlanUrlFlag(const TransportFlags& f, const std::string& plan_url) {
   if (f.key_file.empty()) CheckTtlNeedsKey(f, plan_url);
 }
 
+CLI::Validator MethodNameValidator() {
+  return CLI::Validator(
+      [](std::string& name) -> std::string {
+        try {
+          ParseMethod(name);
+          return "";
+        } catch (const InvalidArgument& e) {
+          const std::string what = e.what();
+          return what.substr(what.find(": ") + 2);  // without ParseMethod's name
+        }
+      },
+      "METHOD");
+}
+
 void AddSessionFlags(CLI::App& app, SessionFlags* f) {
   app.add_option("--method", f->method,
                  "Query method: CRED, CR, CR-DR, RR, RR-DR, MBP, MBP-ED, MBP-DR")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(MethodNameValidator());
   app.add_option("--rounds", f->rounds, "Query rounds")->capture_default_str()->check(
       CLI::Range(1, 10000));
   app.add_option("--seed", f->seed, "Session seed (the whole session is reproducible from it)")

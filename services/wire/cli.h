@@ -63,6 +63,9 @@ struct SessionFlags {
   double beta = 0.0;                // the belief's likelihood β; 0: the domain's (Domain::likelihood_beta)
 };
 void AddSessionFlags(CLI::App& app, SessionFlags* flags);
+// Checks a --method / --methods value while the flags are parsed, so the
+// error names the flag and the valid methods.
+CLI::Validator MethodNameValidator();
 // The full session config; resolves the simulated user's w on `domain`.
 SessionConfig SessionConfigFromFlags(const SessionFlags& flags, const nlohmann::json& domain_config,
                                      const Domain& domain);
