@@ -567,7 +567,8 @@ int main(int argc, char** argv) {
                       "Default: the session URL");
   run_cmd->add_option("--workers", run.workers,
                       "memq: planner workers started in this process (default: one per core); "
-                      "udpm: workers to wait for before starting")
+                      "udpm: workers to wait for before starting (default 1). Either way the "
+                      "default --bo-batch is chosen for this many (default: one per core)")
       ->check(CLI::Range(1, 256));
   run_cmd->add_option("--planner", run.planner,
                       "memq only: 'workers' plans on planner-worker services over LCM; 'local' "
