@@ -222,16 +222,20 @@ TEST_F(ProtocolTest, AResumedDesignerAsksOnlyTheRoundsNotStored) {
   EXPECT_EQ(SessionStore::Open(db).LoadSession("s")->status, SessionStatus::kCompleted);
 }
 
-TEST_F(ProtocolTest, ADesignerResumedWithEveryRoundStoredOnlyEndsTheSession) {
-  // As a designer SIGKILLed after the recorder stored the last round and
-  // before the session end: the database holds all rounds, status running.
-  const std::string db = dir_->File("all-stored.db");
-  std::filesystem::copy_file(dir_->File("reference.db"), db);
+// The reference session as a designer SIGKILLed after the recorder stored the
+// last round and before the session end leaves it: every round, status running.
+void CopyWithEveryRoundStored(const std::string& reference, const std::string& db) {
+  std::filesystem::copy_file(reference, db);
   {
     SessionStore store = SessionStore::Open(db);
     store.FinishSession("s", SessionStatus::kInterrupted, 1, kRounds, "killed");
     ASSERT_TRUE(store.ReopenSession("s"));
   }
+}
+
+TEST_F(ProtocolTest, ADesignerResumedWithEveryRoundStoredOnlyEndsTheSession) {
+  const std::string db = dir_->File("all-stored.db");
+  ASSERT_NO_FATAL_FAILURE(CopyWithEveryRoundStored(dir_->File("reference.db"), db));
   Pipeline p(db);
   const std::vector<Designer::RoundReport> resume =
       Designer::ReportsFromStore(SessionStore::Open(db).LoadRounds("s"));
@@ -248,12 +252,7 @@ TEST_F(ProtocolTest, ADesignerResumedWithEveryRoundStoredOnlyEndsTheSession) {
 // sent at Start, nothing is asked, and the database is left as it was.
 TEST_F(ProtocolTest, ADesignerWithoutARecorderResumedWithEveryRoundOnlyEndsTheSession) {
   const std::string db = dir_->File("all-stored-no-recorder.db");
-  std::filesystem::copy_file(dir_->File("reference.db"), db);
-  {
-    SessionStore store = SessionStore::Open(db);
-    store.FinishSession("s", SessionStatus::kInterrupted, 1, kRounds, "killed");
-    ASSERT_TRUE(store.ReopenSession("s"));
-  }
+  ASSERT_NO_FATAL_FAILURE(CopyWithEveryRoundStored(dir_->File("reference.db"), db));
   Pipeline p(db);
   p.recorder.reset();
   std::vector<session_end_t> ends;
