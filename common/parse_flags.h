@@ -4,12 +4,20 @@
 // a script only that CLI11 was used.
 
 #include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
 
 namespace cred {
 
 // Prints the message as CLI11 does (help to stdout, errors to stderr) and
 // returns main's status: 0 after --help, 2 after a bad flag.
 inline int ParseErrorStatus(const CLI::App& app, const CLI::ParseError& error) {
+  // CLI11 checks required options before unknown ones; a mistyped flag is
+  // the likelier mistake, so it is named first.
+  if (dynamic_cast<const CLI::RequiredError*>(&error) != nullptr) {
+    const std::vector<std::string> unknown = app.remaining(/*recurse=*/true);
+    if (!unknown.empty()) return app.exit(CLI::ExtrasError(unknown)) == 0 ? 0 : 2;
+  }
   return app.exit(error) == 0 ? 0 : 2;
 }
 

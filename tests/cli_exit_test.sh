@@ -24,13 +24,12 @@ help() {
   fi
 }
 # check NAME COMMAND...: --help, then an unknown flag: exit 2 and a message
-# naming it, or (for commands with required arguments, which CLI11 reports
-# first) naming what is required.
+# naming it, also where a required argument is missing too.
 check() {
   local name=$1 status; shift
   help "$name" "$@"
   "$@" --no-such-flag >"$out" 2>"$err"; status=$?
-  if [ $status != 2 ] || ! grep -q -E -- "--no-such-flag|is required" "$err"; then
+  if [ $status != 2 ] || ! grep -q -- "--no-such-flag" "$err"; then
     echo "FAIL $name --no-such-flag: exit $status (expected 2), stderr: $(head -c 200 "$err")"; failed=1
   fi
 }
@@ -56,6 +55,7 @@ bad "cred run --method NOPE" "--method: unknown method 'NOPE'" "$build/tools/cre
 bad "cred-experiment --methods" "--methods: unknown method 'XX'" "$build/tools/cred-experiment" --methods CRED,XX
 bad "cred-experiment --users 11" "--users" "$build/tools/cred-experiment" --users 11
 bad "cred-planner-worker --lcm-url" "--lcm-url" "$build/services/cred-planner-worker" --lcm-url
+bad "cred-replay without --db" "--db is required" "$build/tools/cred-replay"
 for script in deploy/launch.sh tools/bench-pipeline.sh tools/bench-scaling.sh \
               tests/fault_injection.sh tests/flood_test.sh tests/soak_session.sh; do
   check "$script" "$repo/$script"
