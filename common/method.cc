@@ -62,18 +62,27 @@ std::string MethodName(Method method) {
   return "?";
 }
 
-Method ParseMethod(const std::string& name) {
+std::optional<Method> FindMethod(const std::string& name) {
   std::string key = name;
   std::transform(key.begin(), key.end(), key.begin(), [](unsigned char c) {
     return c == '_' ? '-' : static_cast<char>(std::toupper(c));
   });
-  std::string valid;
   for (Method m : AllMethods()) {
     if (MethodName(m) == key) return m;
-    valid += (valid.empty() ? "" : ", ") + MethodName(m);
   }
-  CRED_CHECK_ARG(false, "unknown method '" << name << "' (valid: " << valid << ")");
-  return Method::kCred;  // not reached
+  return std::nullopt;
+}
+
+std::string MethodNames() {
+  std::string names;
+  for (Method m : AllMethods()) names += (names.empty() ? "" : ", ") + MethodName(m);
+  return names;
+}
+
+Method ParseMethod(const std::string& name) {
+  const std::optional<Method> method = FindMethod(name);
+  CRED_CHECK_ARG(method.has_value(), "unknown method '" << name << "' (valid: " << MethodNames() << ")");
+  return *method;
 }
 
 }  // namespace cred

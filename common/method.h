@@ -3,6 +3,7 @@
 // strategies: how the round's environment θ is chosen, and how candidate
 // trajectories are generated in it.
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,8 +28,12 @@ TrajectoryStrategy TrajectoryStrategyOf(Method method);
 
 // "CRED", "CR", "CR-DR", "RR", "RR-DR", "MBP", "MBP-ED", "MBP-DR".
 std::string MethodName(Method method);
-// Case-insensitive; also accepts '_' for '-'. Throws InvalidArgument listing
-// the valid names.
+// The method named, case-insensitively and with '_' for '-'; nullopt for
+// none.
+std::optional<Method> FindMethod(const std::string& name);
+// Every method's name, in AllMethods() order, comma-separated.
+std::string MethodNames();
+// FindMethod, or InvalidArgument listing the valid names.
 Method ParseMethod(const std::string& name);
 const std::vector<Method>& AllMethods();
 

@@ -14,11 +14,12 @@ namespace cred {
 inline int ParseErrorStatus(const CLI::App& app, const CLI::ParseError& error) {
   // CLI11 checks required options before unknown ones; a mistyped flag is
   // the likelier mistake, so it is named first.
+  std::vector<std::string> unknown;
   if (dynamic_cast<const CLI::RequiredError*>(&error) != nullptr) {
-    const std::vector<std::string> unknown = app.remaining(/*recurse=*/true);
-    if (!unknown.empty()) return app.exit(CLI::ExtrasError(unknown)) == 0 ? 0 : 2;
+    unknown = app.remaining(/*recurse=*/true);
   }
-  return app.exit(error) == 0 ? 0 : 2;
+  const int status = unknown.empty() ? app.exit(error) : app.exit(CLI::ExtrasError(unknown));
+  return status == 0 ? 0 : 2;
 }
 
 // Parses the command line; returns -1 when main goes on, else its status.

@@ -226,11 +226,9 @@ TEST_F(ProtocolTest, AResumedDesignerAsksOnlyTheRoundsNotStored) {
 // last round and before the session end leaves it: every round, status running.
 void CopyWithEveryRoundStored(const std::string& reference, const std::string& db) {
   std::filesystem::copy_file(reference, db);
-  {
-    SessionStore store = SessionStore::Open(db);
-    store.FinishSession("s", SessionStatus::kInterrupted, 1, kRounds, "killed");
-    ASSERT_TRUE(store.ReopenSession("s"));
-  }
+  SessionStore store = SessionStore::Open(db);
+  store.FinishSession("s", SessionStatus::kInterrupted, 1, kRounds, "killed");
+  ASSERT_TRUE(store.ReopenSession("s"));
 }
 
 TEST_F(ProtocolTest, ADesignerResumedWithEveryRoundStoredOnlyEndsTheSession) {

@@ -283,8 +283,7 @@ int main(int argc, char** argv) {
   cred::ExperimentFlags f;
   cred::AddDomainFlags(app, &f.domain);
   app.add_option("--methods", f.methods,
-                 "Methods, comma-separated (default: all eight: CRED, CR, CR-DR, RR, RR-DR, MBP, "
-                 "MBP-ED, MBP-DR)")
+                 "Methods, comma-separated (default: all eight: " + cred::MethodNames() + ")")
       ->delimiter(',')
       ->check(cred::MethodNameValidator());
   app.add_option("--users", f.users, "Simulated users: the first N of the 10 K-means ground truths")

@@ -132,20 +132,15 @@ void CheckPlanUrlFlag(const TransportFlags& f, const std::string& plan_url) {
 CLI::Validator MethodNameValidator() {
   return CLI::Validator(
       [](std::string& name) -> std::string {
-        try {
-          ParseMethod(name);
-          return "";
-        } catch (const InvalidArgument& e) {
-          const std::string what = e.what();
-          return what.substr(what.find(": ") + 2);  // without ParseMethod's name
-        }
+        return FindMethod(name) ? ""
+                                : "unknown method '" + name + "' (valid: " + MethodNames() + ")";
       },
       "METHOD");
 }
 
 void AddSessionFlags(CLI::App& app, SessionFlags* f) {
   app.add_option("--method", f->method,
-                 "Query method: CRED, CR, CR-DR, RR, RR-DR, MBP, MBP-ED, MBP-DR")
+                 "Query method: " + MethodNames())
       ->capture_default_str()
       ->check(MethodNameValidator());
   app.add_option("--rounds", f->rounds, "Query rounds")->capture_default_str()->check(
