@@ -423,4 +423,13 @@ int BoBatchForWorkers(int workers, const QueryGenerator::Options& options) {
   return q_max;
 }
 
+int BoInitPointsForWorkers(int workers, const QueryGenerator::Options& options) {
+  const long m = std::max(1, options.num_diverse_weights);
+  const long w = std::max(1, workers);
+  const long init = std::max(1, options.bayesian_optimization.init_points);
+  const long steps = (init * m + w - 1) / w;
+  const long fill = std::max(init, steps * w / m);
+  return static_cast<int>(std::min<long>(fill, options.environment_evaluations));
+}
+
 }  // namespace cred

@@ -145,4 +145,16 @@ constexpr int kMinDefaultBoBatch = 8;
 constexpr int kMaxDefaultBoBatch = 16;
 int BoBatchForWorkers(int workers, const QueryGenerator::Options& options);
 
+// The default number of random initial environments for `workers` planner
+// workers: BO's init_points (5), or more where the plan steps those need
+// anyway have room: the most environments whose M plans fit in the
+// ceil(init_points × M / W) steps of W plans that init_points environments
+// take, never more than the environments evaluated. The extra random points
+// cost no time: they plan on workers that would otherwise wait for the
+// step's last plans. With M = 10: 5 for 1 to 11 workers, 6 for 12, 15, 16 and
+// 32, 7 for 24. At W = 16 a round of 30 environments then takes 4 + 10 + 5 plan
+// steps (6, 16 and 8 environments) instead of 4 + 10 + 6 (5, 16 and 9).
+// cred run's and cred study's default; cred-experiment keeps 5.
+int BoInitPointsForWorkers(int workers, const QueryGenerator::Options& options);
+
 }  // namespace cred

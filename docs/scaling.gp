@@ -5,16 +5,17 @@ $targets << EOD
 16 0.9
 32 0.8
 EOD
-# The best the plans alone allow at cred run's default q (BoBatchForWorkers: 1, 1, 2, 4, 8, 16
-# for these W) with a step's q x M plans shared evenly: 300 plans a round (5 initial and 25
-# guided environments of M = 10) in ceil(50 / W) + the sum over BO steps of ceil(q M / W)
-# plan times, against 300 at W = 1. No designer work, no messages.
+# The best the plans alone allow at cred run's defaults (BoBatchForWorkers: q = 8, 8, 8, 8, 16,
+# 16, and BoInitPointsForWorkers: 5, 5, 5, 5, 6, 6 initial environments for these W) with a
+# step's plans shared evenly: 300 plans a round (30 environments of M = 10) in
+# ceil(init M / W) + the sum over BO steps of ceil(q M / W) plan times, against 300 at W = 1.
+# No designer work, no messages.
 $bound << EOD
 1 1
 2 1
 4 0.9868
 8 0.9615
-16 0.9375
+16 0.9868
 32 0.9375
 EOD
 do for [format in 'png svg'] {
@@ -32,7 +33,7 @@ do for [format in 'png svg'] {
   set ylabel 'efficiency'
   set yrange [0:1.1]
   plot 1 with lines dt 2 lc rgb '#7f7f7f' title 'ideal', \
-       $bound using 1:2 with linespoints dt 3 lw 2 pt 1 lc rgb '#7f7f7f' title 'bound: the plans of the default q, shared evenly', \
+       $bound using 1:2 with linespoints dt 3 lw 2 pt 1 lc rgb '#7f7f7f' title 'bound: the plans alone, shared evenly', \
        $targets using 1:2 with points pt 7 ps 1.6 lc rgb '#000000' title 'targets (20 ms plans)', \
        'scaling.dat' index 0 using 1:5 with linespoints lw 2 pt 5 lc rgb '#1f77b4' title '5 ms plans', \
        'scaling.dat' index 1 using 1:5 with linespoints lw 2 pt 7 lc rgb '#d62728' title '20 ms plans', \

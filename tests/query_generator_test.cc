@@ -164,6 +164,15 @@ TEST_F(QueryGeneratorTest, BatchBayesianOptimisationPlansQEnvironmentsAtOnce) {
   EXPECT_EQ(batch.a.features, again.a.features);
   EXPECT_EQ(batch.b.features, again.b.features);
   EXPECT_GT(batch.info_gain, 0.0);
+  // 6 initial points (BoInitPointsForWorkers at 16 workers) plan as one batch
+  // of 6, then 4 and 3: the same budget.
+  options.bayesian_optimization.init_points = 6;
+  CountingBackend init6_backend(*backend_);
+  const Query init6 = QueryGenerator(*domain_, init6_backend, options).Generate(belief, 2);
+  EXPECT_EQ(init6_backend.calls, 1 + 2);
+  EXPECT_EQ(init6_backend.largest, 6);
+  EXPECT_EQ(init6.environments_evaluated, 13);
+  options.bayesian_optimization.init_points = 5;
   options.bo_batch = 14;  // more than the budget
   EXPECT_THROW(QueryGenerator(*domain_, *backend_, options), InvalidArgument);
 }
@@ -287,6 +296,25 @@ TEST(BoBatchForWorkersTest, FillsTheWorkersWithEvenShares) {
   EXPECT_EQ(BoBatchForWorkers(32, o), 16);
   EXPECT_EQ(BoBatchForWorkers(3, o), 9);
   EXPECT_EQ(BoBatchForWorkers(12, o), 12);  // 192 plans, 16 each
+}
+
+// The initial random batch fills the plan steps that BO's 5 need anyway:
+// 50 plans take 4 steps of 16 workers, which hold 64, so 6 environments (60).
+TEST(BoInitPointsForWorkersTest, FillsThePlanStepsTheInitialPointsTake) {
+  QueryGenerator::Options o;  // M = 10, 30 environments, init_points 5
+  const std::vector<std::pair<int, int>> expected = {
+      {0, 5}, {1, 5}, {2, 5}, {3, 5}, {4, 5}, {8, 5}, {11, 5}, {12, 6}, {13, 5},
+      {15, 6}, {16, 6}, {24, 7}, {32, 6}, {40, 8}, {64, 6}};
+  for (const auto& [workers, init] : expected) {
+    EXPECT_EQ(BoInitPointsForWorkers(workers, o), init) << workers << " workers";
+  }
+  o.environment_evaluations = 5;  // never more than a round evaluates
+  EXPECT_EQ(BoInitPointsForWorkers(16, o), 5);
+  o.environment_evaluations = 30;
+  o.bayesian_optimization.init_points = 8;  // 80 plans fill 5 steps of 16
+  EXPECT_EQ(BoInitPointsForWorkers(16, o), 8);
+  o.num_diverse_weights = 16;  // 128 plans take 4 steps of 32: no room
+  EXPECT_EQ(BoInitPointsForWorkers(32, o), 8);
 }
 
 }  // namespace

@@ -196,9 +196,13 @@ int Run(const RunFlags& flags, TerminationWatch* termination_watch) {
   const int workers = flags.workers > 0
                           ? flags.workers
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  // Stored in the config, so the session replays and re-runs with them.
   if (!resumed && flags.session.bo_batch == 0) {
-    // Stored in the config, so the session replays and re-runs with it.
     config.generator.bo_batch = BoBatchForWorkers(workers, config.generator);
+  }
+  if (!resumed && flags.session.bo_init == 0) {
+    config.generator.bayesian_optimization.init_points =
+        BoInitPointsForWorkers(workers, config.generator);
   }
   const std::string fingerprint = DomainFingerprint(*domain);
   const int deadline_ms = static_cast<int>(flags.deadline_s * 1000);
@@ -271,9 +275,10 @@ int Run(const RunFlags& flags, TerminationWatch* termination_watch) {
                 resumed_rounds.size(), config.rounds);
   }
 
-  std::printf("Session %s: %s on %s, %d rounds, BO q = %d, user %s%s, %s\n", config.session_id.c_str(),
-              MethodName(config.generator.method).c_str(), domain->name().c_str(), config.rounds,
-              config.generator.bo_batch,
+  std::printf("Session %s: %s on %s, %d rounds, BO %d random then q = %d, user %s%s, %s\n",
+              config.session_id.c_str(), MethodName(config.generator.method).c_str(),
+              domain->name().c_str(), config.rounds,
+              config.generator.bayesian_optimization.init_points, config.generator.bo_batch,
               config.user.preset.c_str(),
               config.user.w.size() ? (" w = " + FormatVector(config.user.w)).c_str() : "",
               !in_process     ? ("over " + url).c_str()

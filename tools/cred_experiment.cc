@@ -40,7 +40,7 @@ struct ExperimentFlags {
   int rounds = 20;
   std::vector<uint64_t> seeds = {0};
   double user_beta = 0.0;
-  int samples = 0, diverse = 0, evaluations = 0, bo_batch = 1;
+  int samples = 0, diverse = 0, evaluations = 0, bo_batch = 1, bo_init = 5;
   double beta = 0.0;
   int jobs = 0;
   std::string db = "cred-experiment.db";
@@ -139,6 +139,7 @@ std::vector<Planned> Plan(const ExperimentFlags& flags, const nlohmann::json& do
         s.diverse = flags.diverse;
         s.evaluations = flags.evaluations;
         s.bo_batch = flags.bo_batch;
+        s.bo_init = flags.bo_init;
         s.beta = flags.beta;
         // No timestamp: the id names the session across runs, for resuming.
         s.session_id = domain.name() + "-" + s.method + "-kmeans" + std::to_string(u) + "-s" +
@@ -308,6 +309,10 @@ int main(int argc, char** argv) {
   app.add_option("--bo-batch", f.bo_batch,
                  "Environments BO proposes and plans together per step (kriging believer; 1: the "
                  "paper's sequential BO)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  app.add_option("--bo-init", f.bo_init,
+                 "Random environments BO evaluates first, before the GP guides")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
   app.add_option("--beta", f.beta,

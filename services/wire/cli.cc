@@ -175,11 +175,18 @@ void AddSessionFlags(CLI::App& app, SessionFlags* f) {
       ->check(CLI::Range(1, 1000));
   app.add_option("--bo-batch", f->bo_batch,
                  "Environments Bayesian optimisation proposes and plans together per step after "
-                 "its 5 random ones (kriging believer); 1 is the paper's sequential BO. "
+                 "its random ones (--bo-init; kriging believer); 1 is the paper's sequential BO. "
                  "0 (default): cred run and cred study take the smallest q >= 8 and >= "
                  "the workers (up to 16) whose q x M plans share evenly among their workers, "
                  "at most 16 (8 for 1, 2, 4 or 8 workers, 9 for 3, 16 for 16 and 32); "
                  "cred-experiment takes 1. The session config stores the q used")
+      ->check(CLI::Range(0, 1000));
+  app.add_option("--bo-init", f->bo_init,
+                 "Random environments Bayesian optimisation evaluates first, as one batch, before "
+                 "the GP guides. 0 (default): cred run and cred study take 5, or as many as fit "
+                 "in the plan steps 5 need on their workers (the extra ones plan on workers that "
+                 "would wait; 6 for 12, 15, 16 and 32 workers with M = 10); cred-experiment "
+                 "takes 5. The session config stores the number used")
       ->check(CLI::Range(0, 1000));
 }
 
@@ -197,6 +204,10 @@ SessionConfig SessionConfigFromFlags(const SessionFlags& f, const nlohmann::json
   }
   if (f.evaluations > 0) c.generator.environment_evaluations = f.evaluations;
   if (f.bo_batch > 0) c.generator.bo_batch = std::min(f.bo_batch, c.generator.environment_evaluations);
+  if (f.bo_init > 0) {
+    c.generator.bayesian_optimization.init_points =
+        std::min(f.bo_init, c.generator.environment_evaluations);
+  }
   if (f.samples > 0) c.belief.num_samples = f.samples;
   c.belief.beta = f.beta > 0 ? f.beta : domain.likelihood_beta();
   c.generator.beta = c.belief.beta;

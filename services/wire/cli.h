@@ -60,6 +60,8 @@ struct SessionFlags {
   int diverse = 0;                  // M; 0: default
   int evaluations = 0;              // environments per round; 0: default
   int bo_batch = 0;                 // BO's q; 0: the tool decides (cred run: BoBatchForWorkers)
+  int bo_init = 0;                  // BO's random initial environments; 0: the tool decides
+                                    // (cred run: BoInitPointsForWorkers)
   double beta = 0.0;                // the belief's likelihood β; 0: the domain's (Domain::likelihood_beta)
 };
 void AddSessionFlags(CLI::App& app, SessionFlags* flags);

@@ -127,6 +127,30 @@ TEST(SessionConfigFromFlags, TheLikelihoodBetaIsTheDomainsUnlessGiven) {
   }
 }
 
+// --bo-batch and --bo-init reach the generator's options and its stored
+// config, capped at the environments evaluated; 0 leaves the defaults for the
+// tool to decide (cred run: BoBatchForWorkers, BoInitPointsForWorkers).
+TEST(SessionConfigFromFlags, BoBatchAndInitPointsAreStoredInTheConfig) {
+  const nlohmann::json config = {{"name", "navigation"}};
+  const auto domain = MakeDomain(config);
+  SessionFlags flags;
+  SessionConfig c = SessionConfigFromFlags(flags, config, *domain);
+  EXPECT_EQ(c.generator.bo_batch, 1);
+  EXPECT_EQ(c.generator.bayesian_optimization.init_points, 5);
+  flags.bo_batch = 16;
+  flags.bo_init = 6;
+  c = SessionConfigFromFlags(flags, config, *domain);
+  EXPECT_EQ(c.generator.bo_batch, 16);
+  EXPECT_EQ(c.generator.bayesian_optimization.init_points, 6);
+  const SessionConfig stored = SessionConfig::FromJson(c.ToJson());
+  EXPECT_EQ(stored.generator.bo_batch, 16);
+  EXPECT_EQ(stored.generator.bayesian_optimization.init_points, 6);
+  flags.evaluations = 4;
+  flags.bo_init = 9;
+  c = SessionConfigFromFlags(flags, config, *domain);
+  EXPECT_EQ(c.generator.bayesian_optimization.init_points, 4);
+}
+
 // The --beta help of `cred run` and cred-experiment names every domain's β.
 TEST(SessionFlags, TheBetaHelpStatesEachDomainsLikelihoodBeta) {
   const std::string help = kLikelihoodBetaDefaults;
