@@ -707,11 +707,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(1.0, 86400.0));
   study_cmd->add_flag("--quiet", study.quiet, "Only errors from the services");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return cred::ParseErrorStatus(app, e);
-  }
+  if (const int status = cred::ParseFlags(app, argc, argv); status >= 0) return status;
   try {
     cred::TerminationWatch termination_watch;  // before any thread starts
     if (*run_cmd) return cred::Run(run, &termination_watch);

@@ -327,11 +327,7 @@ int main(int argc, char** argv) {
                                  "results file with .csv)");
   bool no_progress = false;
   app.add_flag("--no-progress", no_progress, "No progress bar on stderr");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return cred::ParseErrorStatus(app, e);
-  }
+  if (const int status = cred::ParseFlags(app, argc, argv); status >= 0) return status;
   f.progress = !no_progress;
   try {
     return cred::Run(f);
