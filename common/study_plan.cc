@@ -80,6 +80,12 @@ StudyPlan StudyPlan::FromJson(const json& j) {
       plan.environment_evaluations =
           GetInteger<int>(j.at("environment_evaluations"), "environment_evaluations");
     }
+    where = "bo_batch";
+    if (j.contains("bo_batch")) plan.bo_batch = GetInteger<int>(j.at("bo_batch"), "bo_batch");
+    where = "bo_init_points";
+    if (j.contains("bo_init_points")) {
+      plan.bo_init_points = GetInteger<int>(j.at("bo_init_points"), "bo_init_points");
+    }
     where = "consent";
     plan.consent = j.value("consent", plan.consent);
     where = "counterbalancing";
@@ -142,6 +148,14 @@ StudyPlan StudyPlan::FromJson(const json& j) {
   CRED_CHECK_ARG(plan.environment_evaluations >= 1 && plan.environment_evaluations <= 1000,
                  "study plan: environment_evaluations must be in 1..1000, got "
                      << plan.environment_evaluations);
+  CRED_CHECK_ARG(plan.bo_batch >= 0 && plan.bo_batch <= plan.environment_evaluations,
+                 "study plan: bo_batch must be in 1..environment_evaluations ("
+                     << plan.environment_evaluations << "), or 0 for the runner's choice, got "
+                     << plan.bo_batch);
+  CRED_CHECK_ARG(plan.bo_init_points >= 0 && plan.bo_init_points <= plan.environment_evaluations,
+                 "study plan: bo_init_points must be in 1..environment_evaluations ("
+                     << plan.environment_evaluations << "), or 0 for the runner's choice, got "
+                     << plan.bo_init_points);
   CRED_CHECK_ARG(!plan.tasks.empty(), "study plan: it needs at least one task");
   CRED_CHECK_ARG(!plan.conditions.empty(), "study plan: it needs at least one condition");
   std::set<std::string> names;
@@ -230,6 +244,8 @@ json StudyPlan::ToJson() const {
   if (environment_evaluations != StudyPlan{}.environment_evaluations) {
     j["environment_evaluations"] = environment_evaluations;
   }
+  if (bo_batch != 0) j["bo_batch"] = bo_batch;
+  if (bo_init_points != 0) j["bo_init_points"] = bo_init_points;
   return j;
 }
 

@@ -91,6 +91,15 @@ struct StudyPlan {
   // the plan says otherwise (a pilot or a test may ask for fewer, so that a
   // query is ready sooner).
   int environment_evaluations = 30;
+  // Bayesian optimisation's batch q and its random initial environments
+  // (QueryGenerator::Options::bo_batch, BayesianOptimization init_points) for
+  // every session of the study; 0, the default, leaves them to the runner,
+  // which chooses them for its planner workers (BoBatchForWorkers,
+  // BoInitPointsForWorkers), so that a study resumed on a host with another
+  // number of cores may ask other queries. Both at most
+  // environment_evaluations.
+  int bo_batch = 0;
+  int bo_init_points = 0;
   Counterbalancing counterbalancing = Counterbalancing::kLatinSquare;
   std::vector<StudyTask> tasks;              // done in this order
   std::vector<StudyCondition> conditions;    // counterbalanced within each task

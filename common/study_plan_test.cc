@@ -101,6 +101,25 @@ TEST(StudyPlanTest, APlanMaySetTheEnvironmentsEachQueryEvaluates) {
   EXPECT_EQ(StudyPlan::FromJson(plan.ToJson()).environment_evaluations, 10);
 }
 
+TEST(StudyPlanTest, APlanMayFixBayesianOptimisationsBatchAndInitialEnvironments) {
+  // Left out, they are the runner's to choose for its workers (0), and the
+  // plan's text has no such keys.
+  const StudyPlan paper = StudyPlan::Load(kPaperPlan);
+  EXPECT_EQ(paper.bo_batch, 0);
+  EXPECT_EQ(paper.bo_init_points, 0);
+  EXPECT_FALSE(paper.ToJson().contains("bo_batch"));
+  EXPECT_FALSE(paper.ToJson().contains("bo_init_points"));
+  nlohmann::json j = paper.ToJson();
+  j["bo_batch"] = 4;
+  j["bo_init_points"] = 2;
+  const StudyPlan plan = StudyPlan::FromJson(j);
+  EXPECT_EQ(plan.bo_batch, 4);
+  EXPECT_EQ(plan.bo_init_points, 2);
+  EXPECT_EQ(StudyPlan::FromJson(plan.ToJson()).ToJson(), plan.ToJson());
+  EXPECT_EQ(plan.ToJson().at("bo_batch"), 4);
+  EXPECT_EQ(plan.ToJson().at("bo_init_points"), 2);
+}
+
 TEST(StudyPlanTest, ConditionOrdersAreCounterbalanced) {
   StudyPlan plan = StudyPlan::Load(kPaperPlan);
   // Latin square: 25 participants over the 6 orders of 3 conditions, each
@@ -183,6 +202,14 @@ TEST(StudyPlanTest, BadPlansAreRefusedNamingWhatIsWrong) {
     j = good;
     j["environment_evaluations"] = bad;
     expect_error(j, "environment_evaluations");
+  }
+  for (const char* key : {"bo_batch", "bo_init_points"}) {
+    // More than the 30 environments a query evaluates, negative, not a count.
+    for (const nlohmann::json& bad : {nlohmann::json(31), nlohmann::json(-1), nlohmann::json(2.5)}) {
+      j = good;
+      j[key] = bad;
+      expect_error(j, key);
+    }
   }
 
   const testing::TempDir dir("cred_study_plan_test");

@@ -193,7 +193,12 @@ TEST_F(StudyTest, ThreePeopleTakeTheWholeStudyInChromium) {
         EXPECT_EQ(rounds[0].answer_source, "web");
         EXPECT_TRUE(rounds[1].accuracy.has_value());  // against the instructed w
         // The plan's 10 environments a query, not the default 30.
-        EXPECT_EQ(nlohmann::json::parse(session->config_json)["generator"]["environment_evaluations"], 10);
+        const nlohmann::json generator = nlohmann::json::parse(session->config_json)["generator"];
+        EXPECT_EQ(generator["environment_evaluations"], 10);
+        // And its BO batch and random environments, not the ones cred study
+        // would choose for 2 workers (8 and 5).
+        EXPECT_EQ(generator["bo_batch"], 4);
+        EXPECT_EQ(generator["bo_init_points"], 2);
         if (step.condition == "CRED") {
           EXPECT_EQ(rounds[0].environments_evaluated, 10) << step.session_id;
         }

@@ -691,7 +691,9 @@ int main(int argc, char** argv) {
                         "only, 0.0.0.0 opens it to every network this host is on")
       ->capture_default_str();
   study_cmd->add_option("--workers", study.workers,
-                        "Planner workers of each session (default: one per core)")
+                        "Planner workers of each session (default: one per core); Bayesian "
+                        "optimisation's batch and random environments are chosen for them unless "
+                        "the plan sets bo_batch and bo_init_points")
       ->check(CLI::Range(1, 256));
   study_cmd->add_option("--deadline-s", study.deadline_s,
                         "A session's services must make progress within this long (as cred run's)")

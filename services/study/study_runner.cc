@@ -354,9 +354,11 @@ bool StudyRunner::RunSession(const Participant& p, const StudyStep& step, int ta
                           ? options_.workers
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   config.generator.environment_evaluations = plan_.environment_evaluations;
-  config.generator.bo_batch = BoBatchForWorkers(workers, config.generator);
+  config.generator.bo_batch =
+      plan_.bo_batch > 0 ? plan_.bo_batch : BoBatchForWorkers(workers, config.generator);
   config.generator.bayesian_optimization.init_points =
-      BoInitPointsForWorkers(workers, config.generator);
+      plan_.bo_init_points > 0 ? plan_.bo_init_points
+                               : BoInitPointsForWorkers(workers, config.generator);
   config.Validate();
 
   // A session cut short by an earlier run goes on from its stored rounds.
