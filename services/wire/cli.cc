@@ -176,17 +176,18 @@ void AddSessionFlags(CLI::App& app, SessionFlags* f) {
   app.add_option("--bo-batch", f->bo_batch,
                  "Environments Bayesian optimisation proposes and plans together per step after "
                  "its random ones (--bo-init; kriging believer); 1 is the paper's sequential BO. "
-                 "0 (default): cred run and cred study take the smallest q >= 8 and >= "
-                 "the workers (up to 16) whose q x M plans share evenly among their workers, "
-                 "at most 16 (8 for 1, 2, 4 or 8 workers, 9 for 3, 16 for 16 and 32); "
-                 "cred-experiment takes 1. The session config stores the q used")
+                 "0 (default): cred run (and cred study, unless its plan sets bo_batch) takes the "
+                 "smallest q >= 8 and >= the workers (up to 16) whose q x M plans share evenly "
+                 "among their workers, at most 16 (8 for 1, 2, 4 or 8 workers, 9 for 3, 16 for 16 "
+                 "and 32); cred-experiment takes 1. The session config stores the q used")
       ->check(CLI::Range(0, 1000));
   app.add_option("--bo-init", f->bo_init,
                  "Random environments Bayesian optimisation evaluates first, as one batch, before "
-                 "the GP guides. 0 (default): cred run and cred study take 5, or as many as fit "
-                 "in the plan steps 5 need on their workers (the extra ones plan on workers that "
-                 "would wait; 6 for 12, 15, 16 and 32 workers with M = 10); cred-experiment "
-                 "takes 5. The session config stores the number used")
+                 "the GP guides. 0 (default): cred run (and cred study, unless its plan sets "
+                 "bo_init_points) takes 5, or as many as fit in the plan steps 5 need on their "
+                 "workers (the extra ones plan on workers that would wait; 6 for 12, 15, 16 and "
+                 "32 workers with M = 10); cred-experiment takes 5. The session config stores the "
+                 "number used")
       ->check(CLI::Range(0, 1000));
 }
 
