@@ -23,7 +23,8 @@ NodeSpec ParseNodeSpec(const nlohmann::json& value, const char* key) {
 std::unique_ptr<Domain> MakeNavigation(const nlohmann::json& config) {
   static const std::vector<std::string> kKeys = {"name",         "map",      "start",
                                                  "goal",         "terrain_set", "segments",
-                                                 "terrain_seed", "max_length_factor", "length_unit_m"};
+                                                 "terrain_seed", "max_length_factor", "max_detour_m",
+                                                 "length_unit_m"};
   for (auto it = config.begin(); it != config.end(); ++it) {
     CRED_CHECK_ARG(std::find(kKeys.begin(), kKeys.end(), it.key()) != kKeys.end(),
                    "unknown navigation config key '" << it.key() << "'");
@@ -43,6 +44,7 @@ std::unique_ptr<Domain> MakeNavigation(const nlohmann::json& config) {
     }
     if (config.contains("max_length_factor"))
       options.max_length_factor = config.at("max_length_factor").get<double>();
+    if (config.contains("max_detour_m")) options.max_detour_m = config.at("max_detour_m").get<double>();
     if (config.contains("length_unit_m")) {
       options.length_unit_m = config.at("length_unit_m").get<double>();
     }
@@ -121,6 +123,7 @@ nlohmann::json DefaultDomainConfig(const std::string& name) {
     return {{"name", "navigation"},        {"map", d.map_path},
             {"terrain_set", d.terrain_set.name}, {"segments", d.num_segments},
             {"terrain_seed", d.base_terrain_seed}, {"max_length_factor", d.max_length_factor},
+            {"max_detour_m", d.max_detour_m},
             {"length_unit_m", d.length_unit_m}};
   }
   if (name == "lunar-lander") {

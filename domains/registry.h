@@ -6,7 +6,7 @@
 //   {"name": "navigation", "map": "<.osm|.osm.bz2|.osm.gz|.osm.pbf>",
 //    "start": <OSM node id> | [lat, lon], "goal": <OSM node id> | [lat, lon],
 //    "terrain_set": "default" | "full", "segments": 6, "terrain_seed": 1,
-//    "max_length_factor": 1.2, "length_unit_m": 50.0}
+//    "max_length_factor": 1.2, "max_detour_m": 1000.0, "length_unit_m": 50.0}
 //
 //   {"name": "lunar-lander", "seed": 0, "turbulence_power": 0.0,
 //    "default_wind_power": 10.0, "cem_iterations": 3, "cem_population": 12,

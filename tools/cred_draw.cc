@@ -105,6 +105,7 @@ int main(int argc, char** argv) {
   uint64_t terrain_seed = 1;
   int segments = 6;
   double max_length_factor = cred::NavigationDomain::Options{}.max_length_factor;
+  double max_detour_m = cred::NavigationDomain::Options{}.max_detour_m;
   std::vector<double> theta, wa, wb;
   bool user_study = false;
 
@@ -141,6 +142,9 @@ int main(int argc, char** argv) {
   app.add_option("--max-length-factor", max_length_factor,
                  "routes are at most this many times the shortest start->goal length")
       ->capture_default_str();
+  app.add_option("--max-detour-m", max_detour_m,
+                 "and at most this many metres longer than it")
+      ->capture_default_str();
   auto* wa_option = app.add_option("--wa", wa, "weights of trajectory A")->delimiter(',');
   app.add_flag("--user-study", user_study,
                "trajectory A uses the user-study ground truth w ~ [-1, -0.1, -2, -5, -0.1]")
@@ -174,6 +178,7 @@ int main(int argc, char** argv) {
     options.base_terrain_seed = terrain_seed;
     options.num_segments = segments;
     options.max_length_factor = max_length_factor;
+    options.max_detour_m = max_detour_m;
     std::optional<cred::NavigationDomain> domain;
     if (synthetic > 0) {
       cred::SyntheticCityOptions city;

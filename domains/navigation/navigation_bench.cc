@@ -239,16 +239,24 @@ void BM_CompletionsAguascalientesPriorMean(benchmark::State& state) {
 }
 BENCHMARK(BM_CompletionsAguascalientesPriorMean)->Iterations(1)->Unit(benchmark::kMillisecond);
 
-const NavigationDomain& SyntheticCity10k() {
-  static const NavigationDomain domain(
-      [] {
-        SyntheticCityOptions city;
-        city.blocks = 99;  // 100 × 100 = 10,000 intersections
-        city.missing_street_fraction = 0.0;
-        return MakeSyntheticCity(city);
-      }(),
-      NavigationDomain::Options{});
-  return domain;
+// The 10,000-intersection grid city, corner to corner (L₀ 17.9 km), with
+// routes up to L₀ + max_detour_m (the default 1 km) or, for a negative
+// max_detour_m, up to 1.2 × L₀ alone (3.6 km of detour).
+const NavigationDomain& SyntheticCity10k(double max_detour_m = NavigationDomain::Options{}.max_detour_m) {
+  static const StreetGraph graph = [] {
+    SyntheticCityOptions city;
+    city.blocks = 99;  // 100 × 100 = 10,000 intersections
+    city.missing_street_fraction = 0.0;
+    return MakeSyntheticCity(city);
+  }();
+  static std::map<double, std::unique_ptr<NavigationDomain>> domains;
+  std::unique_ptr<NavigationDomain>& domain = domains[max_detour_m];
+  if (!domain) {
+    NavigationDomain::Options options;
+    options.max_detour_m = max_detour_m < 0 ? 1e7 : max_detour_m;
+    domain = std::make_unique<NavigationDomain>(graph, options);
+  }
+  return *domain;
 }
 
 void BM_PlanSyntheticCity10k(benchmark::State& state) {
@@ -259,10 +267,11 @@ void BM_PlanSyntheticCity10k(benchmark::State& state) {
 }
 BENCHMARK(BM_PlanSyntheticCity10k)->Unit(benchmark::kMillisecond);
 
-// One of PlanLoop's 16 (θ, w) on the city (the argument: its index), to see
-// which cases dominate the mean; the planner's search nodes as a counter.
+// One of PlanLoop's 16 (θ, w) on the city (the first argument: its index),
+// to see which cases dominate the mean; the planner's search nodes as a
+// counter. The second argument is max_detour_m, −1 for none (1.2 × L₀ alone).
 void BM_PlanSyntheticCity10kCase(benchmark::State& state) {
-  const NavigationDomain& domain = SyntheticCity10k();
+  const NavigationDomain& domain = SyntheticCity10k(static_cast<double>(state.range(1)));
   SplitMix64 rng(1);  // PlanLoop's draws
   std::shared_ptr<const Environment> env;
   Eigen::VectorXd w;
@@ -278,7 +287,38 @@ void BM_PlanSyntheticCity10kCase(benchmark::State& state) {
   for (auto _ : state) expansions = planner.Best(rewards).expansions;
   state.counters["expansions"] = static_cast<double>(expansions);
 }
-BENCHMARK(BM_PlanSyntheticCity10kCase)->DenseRange(0, 15)->Iterations(1)->Unit(benchmark::kMillisecond);
+// The tail of the city's plan times at the default bound: one plan each for
+// 1000 seeded (θ, w) other than PlanLoop's (about 10 s here), as counters.
+void BM_PlanSyntheticCity10kTail(benchmark::State& state) {
+  const NavigationDomain& domain = SyntheticCity10k();
+  std::vector<double> ms;
+  for (auto _ : state) {
+    SplitMix64 rng(2);
+    ms.clear();
+    for (int i = 0; i < 1000; ++i) {
+      Eigen::VectorXd theta(domain.parameter_space().dim());
+      for (int k = 0; k < theta.size(); ++k) theta[k] = rng.Uniform();
+      const auto env = domain.MakeEnvironment(theta);
+      const Eigen::VectorXd w = RandomUnit(rng, domain.feature_dim());
+      const auto t0 = std::chrono::steady_clock::now();
+      benchmark::DoNotOptimize(domain.Plan(*env, w).features.data());
+      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+  }
+  std::sort(ms.begin(), ms.end());
+  double sum = 0.0;
+  for (double m : ms) sum += m;
+  state.counters["mean_ms"] = sum / static_cast<double>(ms.size());
+  state.counters["median_ms"] = ms[ms.size() / 2];
+  state.counters["p99_ms"] = ms[ms.size() * 99 / 100];
+  state.counters["max_ms"] = ms.back();
+}
+BENCHMARK(BM_PlanSyntheticCity10kTail)->Iterations(1)->Unit(benchmark::kSecond);
+
+BENCHMARK(BM_PlanSyntheticCity10kCase)
+    ->ArgsProduct({benchmark::CreateDenseRange(0, 15, 1), {1000, -1}})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace cred

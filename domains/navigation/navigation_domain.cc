@@ -100,6 +100,9 @@ void NavigationDomain::Initialise() {
   CRED_CHECK_ARG(std::isfinite(options_.max_length_factor) && options_.max_length_factor >= 1.0 &&
                      options_.max_length_factor <= 100.0,
                  "max_length_factor = " << options_.max_length_factor << " is outside [1, 100]");
+  CRED_CHECK_ARG(std::isfinite(options_.max_detour_m) && options_.max_detour_m >= 0.0 &&
+                     options_.max_detour_m <= 1e7,
+                 "max_detour_m = " << options_.max_detour_m << " is outside [0, 1e7]");
   CRED_CHECK_ARG(options_.range_environments >= 0 && options_.range_weights >= 0 &&
                      options_.range_rollouts >= 0,
                  "feature-range sample counts must be >= 0");
@@ -182,8 +185,9 @@ void NavigationDomain::Initialise() {
     parameter_space_.descriptions.push_back(description.str());
   }
 
-  planner_ = std::make_unique<SimpleRoutePlanner>(graph_, start, goal,
-                                                  options_.max_length_factor * length_scale_m_);
+  planner_ = std::make_unique<SimpleRoutePlanner>(
+      graph_, start, goal,
+      std::min(options_.max_length_factor * length_scale_m_, length_scale_m_ + options_.max_detour_m));
 
   feature_names_ = {"length"};
   terrain_feature_.assign(terrains.size(), -1);

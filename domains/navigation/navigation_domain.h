@@ -27,7 +27,8 @@
 //
 // Routes — plans and rollouts alike — are simple (no intersection, hence no
 // street segment, twice) and at most max_length_factor × the shortest
-// start→goal length long: routes a delivery robot would drive. Plans are the
+// start→goal length long, and at most max_detour_m longer than it: routes a
+// delivery robot would drive. Plans are the
 // exact maximum-reward such route for reward wᵀΦ (simple_route_planner.h).
 // Trajectory::states are OSM node ids; Trajectory::path is in metres
 // east/north of the map's centre.
@@ -92,10 +93,15 @@ class NavigationDomain : public Domain {
     double length_unit_m = 50.0;  // metres per unit of every feature (> 0)
     uint64_t base_terrain_seed = 1;
     // Routes are at most max_length_factor × the shortest start→goal length
-    // (in [1, 100]). The exact route search's time grows exponentially with
-    // the slack: 1.2 keeps aguascalientes within its plan-time target
-    // (docs/domain-navigation.md has the figures).
+    // L₀ (in [1, 100]) and at most max_detour_m longer than L₀ (in [0, 1e7]),
+    // whichever is shorter. The exact route search's time grows
+    // exponentially with the slack: 1.2 keeps aguascalientes within its
+    // plan-time target, and the detour cap keeps the slack of a long
+    // shortest route (a 10,000-intersection city's 17.9 km) from growing
+    // with it; on the default map and aguascalientes (L₀ 2.3 and 3.0 km) the
+    // factor is the bound (docs/domain-navigation.md has the figures).
     double max_length_factor = 1.2;
+    double max_detour_m = 1000.0;
     // Feature ranges (computed on first use, then cached): the default θ plus
     // `range_environments` random θ; in each, plans for `range_weights` random
     // unit w (any signs) and `range_rollouts` random rollouts.
@@ -152,7 +158,8 @@ class NavigationDomain : public Domain {
   const std::vector<int>& base_terrain() const { return base_terrain_; }
   int start_node() const { return planner_->start(); }
   int goal_node() const { return planner_->goal(); }
-  // The longest route allowed, in metres: max_length_factor × L₀.
+  // The longest route allowed, in metres: min(max_length_factor × L₀,
+  // L₀ + max_detour_m).
   double max_length_m() const { return planner_->max_length_m(); }
   // L₀, the length of the default start→goal shortest path, in metres.
   double length_scale_m() const { return length_scale_m_; }

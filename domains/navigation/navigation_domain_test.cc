@@ -209,6 +209,12 @@ TEST(NavigationDomain, RejectsBadOptions) {
     options.max_length_factor = factor;
     expect_bad(options);
   }
+  for (double detour : {-1.0, 1.1e7, std::numeric_limits<double>::quiet_NaN(),
+                        std::numeric_limits<double>::infinity()}) {
+    options = {};
+    options.max_detour_m = detour;
+    expect_bad(options);
+  }
   options = {};
   options.terrain_set.types.clear();
   expect_bad(options);
@@ -393,6 +399,38 @@ TEST(NavigationDomain, PlansAreTheBestSimpleRoutesWithinTheBound) {
     EXPECT_NEAR(w.dot(plan.features), best, 1e-9 * (1 + std::abs(best))) << "w = " << w.transpose();
   }
   EXPECT_GT(positive, 10);
+}
+
+// The bound is max_length_factor × L₀ or L₀ + max_detour_m, whichever is
+// shorter, and plans that want length (w rewarding it) reach it.
+TEST(NavigationDomain, RoutesAreBoundByTheFactorOrTheDetourWhicheverIsShorter) {
+  const NavigationDomain& d = DefaultDomain();
+  const double l0 = d.length_scale_m();
+  // The default map: 1.2 × 615 m allows 123 m of detour, under the 1000 m cap.
+  EXPECT_LT(0.2 * l0, Defaults().max_detour_m);
+  EXPECT_NEAR(d.max_length_m(), 1.2 * l0, 1e-9 * l0);
+  Eigen::VectorXd longer = Eigen::VectorXd::Zero(d.feature_dim());
+  longer[0] = 1.0;  // rewards length alone: the longest route that fits
+  for (double detour : {0.0, 50.0, 100.0}) {
+    NavigationDomain::Options options;
+    options.max_detour_m = detour;
+    const NavigationDomain capped(options);
+    EXPECT_NEAR(capped.max_length_m(), l0 + detour, 1e-9 * l0) << detour;
+    const Trajectory plan = capped.Plan(*capped.MakeEnvironment(capped.default_theta()), longer);
+    ExpectValidWalk(capped, plan);
+    const double meters = plan.features[0] * capped.length_unit_m();
+    EXPECT_LE(meters, l0 + detour + 1e-6 * l0) << detour;
+    // The bound is used: no more than the shortest route with no detour, and
+    // a detour with one.
+    EXPECT_GT(meters, detour == 0.0 ? l0 - 1e-6 * l0 : l0 + 0.5 * detour) << detour;
+  }
+  // A 40 × 40-block city: corner to corner its L₀ is about 8 km, so the
+  // cap, not 1.2 × L₀, bounds the routes.
+  SyntheticCityOptions city;
+  city.blocks = 40;
+  const NavigationDomain big(MakeSyntheticCity(city), Defaults());
+  EXPECT_GT(0.2 * big.length_scale_m(), 1000.0);
+  EXPECT_NEAR(big.max_length_m(), big.length_scale_m() + 1000.0, 1e-9 * big.length_scale_m());
 }
 
 // The default start and goal are in the 2-core: each has two distinct
