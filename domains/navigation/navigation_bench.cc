@@ -46,20 +46,27 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// The wall time of one plan for each of `count` (θ, w) drawn from `seed`
+// (uniform θ, random unit w), in milliseconds, in draw order.
+std::vector<double> PlanTimesMs(const NavigationDomain& domain, uint64_t seed, int count) {
+  SplitMix64 rng(seed);
+  std::vector<double> ms;
+  for (int i = 0; i < count; ++i) {
+    Eigen::VectorXd theta(domain.parameter_space().dim());
+    for (int k = 0; k < theta.size(); ++k) theta[k] = rng.Uniform();
+    const auto env = domain.MakeEnvironment(theta);
+    const Eigen::VectorXd w = RandomUnit(rng, domain.feature_dim());
+    const auto t0 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(domain.Plan(*env, w).features.data());
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  return ms;
+}
+
 MapFigures Measure(const NavigationDomain& domain, bool routes) {
   MapFigures f;
   {
-    SplitMix64 rng(1);  // PlanLoop's draws
-    std::vector<double> ms;
-    for (int i = 0; i < 16; ++i) {
-      Eigen::VectorXd theta(domain.parameter_space().dim());
-      for (int k = 0; k < theta.size(); ++k) theta[k] = rng.Uniform();
-      const auto env = domain.MakeEnvironment(theta);
-      const Eigen::VectorXd w = RandomUnit(rng, domain.feature_dim());
-      const auto t0 = std::chrono::steady_clock::now();
-      benchmark::DoNotOptimize(domain.Plan(*env, w).features.data());
-      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-    }
+    const std::vector<double> ms = PlanTimesMs(domain, 1, 16);  // PlanLoop's draws
     f.median_plan_ms = Median(ms);
     f.max_plan_ms = *std::max_element(ms.begin(), ms.end());
   }
@@ -292,19 +299,7 @@ void BM_PlanSyntheticCity10kCase(benchmark::State& state) {
 void BM_PlanSyntheticCity10kTail(benchmark::State& state) {
   const NavigationDomain& domain = SyntheticCity10k();
   std::vector<double> ms;
-  for (auto _ : state) {
-    SplitMix64 rng(2);
-    ms.clear();
-    for (int i = 0; i < 1000; ++i) {
-      Eigen::VectorXd theta(domain.parameter_space().dim());
-      for (int k = 0; k < theta.size(); ++k) theta[k] = rng.Uniform();
-      const auto env = domain.MakeEnvironment(theta);
-      const Eigen::VectorXd w = RandomUnit(rng, domain.feature_dim());
-      const auto t0 = std::chrono::steady_clock::now();
-      benchmark::DoNotOptimize(domain.Plan(*env, w).features.data());
-      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-    }
-  }
+  for (auto _ : state) ms = PlanTimesMs(domain, 2, 1000);
   std::sort(ms.begin(), ms.end());
   double sum = 0.0;
   for (double m : ms) sum += m;
