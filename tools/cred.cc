@@ -275,10 +275,23 @@ int Run(const RunFlags& flags, TerminationWatch* termination_watch) {
                 resumed_rounds.size(), config.rounds);
   }
 
-  std::printf("Session %s: %s on %s, %d rounds, BO %d random then q = %d, user %s%s, %s\n",
+  // How the round's environment is chosen: BO's batches only for the methods that design it.
+  std::string environments;
+  switch (EnvironmentStrategyOf(config.generator.method)) {
+    case EnvironmentStrategy::kBayesianOptimization:
+      environments = "BO " + std::to_string(config.generator.bayesian_optimization.init_points) +
+                     " random then q = " + std::to_string(config.generator.bo_batch);
+      break;
+    case EnvironmentStrategy::kRandom:
+      environments = std::to_string(config.generator.environment_evaluations) + " random environments";
+      break;
+    case EnvironmentStrategy::kFixed:
+      environments = "the default environment";
+      break;
+  }
+  std::printf("Session %s: %s on %s, %d rounds, %s, user %s%s, %s\n",
               config.session_id.c_str(), MethodName(config.generator.method).c_str(),
-              domain->name().c_str(), config.rounds,
-              config.generator.bayesian_optimization.init_points, config.generator.bo_batch,
+              domain->name().c_str(), config.rounds, environments.c_str(),
               config.user.preset.c_str(),
               config.user.w.size() ? (" w = " + FormatVector(config.user.w)).c_str() : "",
               !in_process     ? ("over " + url).c_str()
