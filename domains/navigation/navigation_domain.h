@@ -98,7 +98,7 @@ class NavigationDomain : public Domain {
     // exponentially with the slack: 1.2 keeps aguascalientes within its
     // plan-time target, and the detour cap keeps the slack of a long
     // shortest route (a 10,000-intersection city's 17.9 km) from growing
-    // with it; on the default map and aguascalientes (L₀ 2.3 and 3.0 km) the
+    // with it; on the default map and aguascalientes (L₀ 0.6 and 3.0 km) the
     // factor is the bound (docs/domain-navigation.md has the figures).
     double max_length_factor = 1.2;
     double max_detour_m = 1000.0;

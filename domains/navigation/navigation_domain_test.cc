@@ -419,10 +419,13 @@ TEST(NavigationDomain, RoutesAreBoundByTheFactorOrTheDetourWhicheverIsShorter) {
     const Trajectory plan = capped.Plan(*capped.MakeEnvironment(capped.default_theta()), longer);
     ExpectValidWalk(capped, plan);
     const double meters = plan.features[0] * capped.length_unit_m();
-    EXPECT_LE(meters, l0 + detour + 1e-6 * l0) << detour;
-    // The bound is used: no more than the shortest route with no detour, and
-    // a detour with one.
-    EXPECT_GT(meters, detour == 0.0 ? l0 - 1e-6 * l0 : l0 + 0.5 * detour) << detour;
+    if (detour == 0.0) {
+      EXPECT_NEAR(meters, l0, 1e-6 * l0);  // only the shortest route fits
+    } else {
+      // The bound is used: a detour, never beyond it.
+      EXPECT_LE(meters, l0 + detour + 1e-6 * l0) << detour;
+      EXPECT_GT(meters, l0 + 0.5 * detour) << detour;
+    }
   }
   // A 40 × 40-block city: corner to corner its L₀ is about 8 km, so the
   // cap, not 1.2 × L₀, bounds the routes.
