@@ -251,6 +251,60 @@ TEST(PipelineTest, StreamedBatchBoAsksWhatInProcessPlanningAsks) {
   }
 }
 
+// A stream sends each job as it is added where that sends no more requests
+// than the batch sent whole would, whatever the delivery budget: navigation's
+// plans take microseconds, each job goes out as one request either way, and
+// sent at once they plan while the designer chooses the next environment
+// (collected, a batch of them used to wait for its last choice and then for
+// every round trip at once). Where streaming would split jobs into more
+// requests, the budget still decides.
+TEST(PipelineTest, PlansTooShortToSplitStreamWhateverTheDeliveryBudget) {
+  const testing::TempDir dir("cred_pipeline_test");
+  Pipeline p(dir.File("short.db"), 2);
+  std::vector<PlanJob> jobs;
+  for (int j = 0; j < 4; ++j) {
+    PlanJob job;
+    job.kind = PlanJob::Kind::kOptimal;
+    job.theta = p.domain->default_theta();
+    job.weights = Eigen::MatrixXd::Random(4, p.domain->feature_dim());
+    job.seed = static_cast<uint64_t>(j);
+    jobs.push_back(job);
+  }
+  LocalPlanningBackend local(*p.domain);
+  const auto expected = local.Run(jobs);
+  for (const double min_part_ms : {2.0, 0.0}) {
+    // 2 ms (the default): a 4-trajectory navigation job is one piece.
+    // 0: split into a piece for each worker, more requests than whole.
+    SCOPED_TRACE("min_part_ms = " + std::to_string(min_part_ms));
+    RemotePlanningBackend::Options b;
+    b.domain = p.domain->name();
+    b.stream_deliveries_per_plan_ms = 0;  // no extra request is worth it
+    b.min_part_ms = min_part_ms;
+    b.worker_timeout_ms = 5000;
+    RemotePlanningBackend backend(p.transport, b);
+    ASSERT_TRUE(backend.WaitForWorkers(2, 10000));
+    backend.BeginRound(min_part_ms > 0 ? "short-streamed" : "short-whole", 1);
+    backend.Run({jobs[0]});  // a measured plan time
+    const int64_t before = backend.stats().requests_sent;
+    const std::unique_ptr<PlanStream> stream = backend.Stream(static_cast<int>(jobs.size()));
+    for (size_t j = 0; j < jobs.size(); ++j) {
+      stream->Add(jobs[j]);
+      // Streamed: the job is on its way before the next is added.
+      EXPECT_EQ(backend.stats().requests_sent - before,
+                min_part_ms > 0 ? static_cast<int64_t>(j) + 1 : 0)
+          << "after adding job " << j;
+    }
+    const auto out = stream->Finish();
+    ASSERT_EQ(out.size(), jobs.size());
+    for (size_t j = 0; j < jobs.size(); ++j) {
+      ASSERT_EQ(out[j].size(), expected[j].size()) << "job " << j;
+      for (size_t t = 0; t < out[j].size(); ++t) {
+        EXPECT_EQ(out[j][t].features, expected[j][t].features) << "job " << j << ", plan " << t;
+      }
+    }
+  }
+}
+
 // PlanStream::Finish hands each environment over as soon as its plans are
 // in, so the designer scores it while the batch's later ones are planned:
 // every job once, before Finish returns, with the trajectories it returns.

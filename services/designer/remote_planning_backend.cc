@@ -272,6 +272,18 @@ double RemotePlanningBackend::ExpectedMsLocked(const PlanJob& job) const {
   return ms_per_trajectory_ * PlanJobSize(job);
 }
 
+int RemotePlanningBackend::SharesLocked(double expected_ms, int jobs, int workers) const {
+  if (options_.min_part_ms <= 0 || ms_per_trajectory_ < 0) return workers;
+  return std::clamp(static_cast<int>(expected_ms / options_.min_part_ms),
+                    std::max(1, std::min(jobs, workers)), workers);
+}
+
+int RemotePlanningBackend::PiecesLocked(const PlanJob& job, int workers) const {
+  const int pieces = std::min(std::max(PlanJobSize(job), 1), workers);
+  if (options_.min_part_ms <= 0 || ms_per_trajectory_ < 0) return pieces;
+  return std::clamp(static_cast<int>(ExpectedMsLocked(job) / options_.min_part_ms), 1, pieces);
+}
+
 void RemotePlanningBackend::DispatchLocked(size_t job, PlanJob piece, const std::string& worker,
                                            std::vector<Part>* parts) {
   const int64_t id = next_request_id_++;
@@ -298,14 +310,10 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::Run(const std::vecto
   // workers (whole jobs would leave some workers planning twice as long as
   // others), but work smaller than min_part_ms a share is not fanned out.
   const std::vector<std::string> workers = AwaitWorkersLocked(lock);
-  int shares = static_cast<int>(workers.size());
-  if (options_.min_part_ms > 0 && ms_per_trajectory_ >= 0) {
-    double expected_ms = 0.0;
-    for (const PlanJob& job : jobs) expected_ms += ExpectedMsLocked(job);
-    const int floor = std::min<int>(static_cast<int>(jobs.size()), shares);
-    shares = std::clamp(static_cast<int>(expected_ms / options_.min_part_ms), std::max(1, floor),
-                        shares);
-  }
+  double expected_ms = 0.0;
+  for (const PlanJob& job : jobs) expected_ms += ExpectedMsLocked(job);
+  const int shares = SharesLocked(expected_ms, static_cast<int>(jobs.size()),
+                                  static_cast<int>(workers.size()));
   std::vector<Part> parts;
   pending_.clear();  // late results of an earlier Run() count as duplicates
   for (PlanSlice& slice : SplitPlanJobsEvenly(jobs, std::max(1, shares))) {
@@ -446,13 +454,13 @@ std::vector<std::vector<Trajectory>> RemotePlanningBackend::CollectLocked(
   return out;
 }
 
-// Each job is split among the workers as it comes, into single trajectories,
-// each piece to the worker with the fewest trajectories of the stream so far:
-// the shares end as even as Run's, the first jobs plan while the next are
-// being chosen, and the last job is spread over many workers instead of
-// waiting for fresh ones. A batch whose pieces would exceed
-// Options::stream_deliveries_per_plan_ms, or sent before any plan time was
-// measured, is collected and run whole instead.
+// Each job is split among the workers as it comes, into single trajectories
+// (PiecesLocked), each piece to the worker with the fewest trajectories of the
+// stream so far: the shares end as even as Run's, the first jobs plan while
+// the next are being chosen, and the last job is spread over many workers
+// instead of waiting for fresh ones. A batch whose extra requests would
+// exceed Options::stream_deliveries_per_plan_ms, or sent before any plan time
+// was measured, is collected and run whole instead.
 class RemotePlanningBackend::RemoteStream : public PlanStream {
  public:
   RemoteStream(RemotePlanningBackend& backend, int expected_jobs)
@@ -462,13 +470,22 @@ class RemotePlanningBackend::RemoteStream : public PlanStream {
     std::unique_lock<std::mutex> lock(b_.mutex_);
     if (workers_.empty() && !collecting_) {
       workers_ = b_.AwaitWorkersLocked(lock);
-      const int64_t m = std::max<int64_t>(1, PlanJobSize(job));
-      const int64_t w = static_cast<int64_t>(workers_.size());
-      // Requests times the workers that hear each (those sharing its URL).
-      const double deliveries =
-          static_cast<double>(std::min(m, w) * expected_jobs_ * b_.HearersLocked(workers_));
+      // The batch taken as expected_jobs_ jobs like this one: the requests
+      // streaming it sends beyond the fewest that sending it whole would
+      // (Run: a request per job or per share, whichever are more), times the
+      // workers that hear each (those sharing its URL). Where streaming sends
+      // no more requests, as for plans too short to split, it costs nothing
+      // a whole batch would not.
+      const int w = static_cast<int>(workers_.size());
+      const int64_t streamed = expected_jobs_ * b_.PiecesLocked(job, w);
+      const int64_t whole = std::max<int64_t>(
+          expected_jobs_,
+          b_.SharesLocked(static_cast<double>(expected_jobs_) * b_.ExpectedMsLocked(job),
+                          static_cast<int>(expected_jobs_), w));
+      const double extra_deliveries =
+          static_cast<double>(std::max<int64_t>(0, streamed - whole) * b_.HearersLocked(workers_));
       if (b_.ms_per_trajectory_ < 0 ||
-          deliveries > b_.options_.stream_deliveries_per_plan_ms * b_.ms_per_trajectory_) {
+          extra_deliveries > b_.options_.stream_deliveries_per_plan_ms * b_.ms_per_trajectory_) {
         collecting_ = true;  // planned together in Finish, as by Run
         workers_.clear();
       } else {
@@ -480,12 +497,7 @@ class RemotePlanningBackend::RemoteStream : public PlanStream {
       collected_.push_back(std::move(job));
       return;
     }
-    const int size = PlanJobSize(job);
-    int pieces = std::min(std::max(size, 1), static_cast<int>(workers_.size()));
-    if (b_.options_.min_part_ms > 0 && b_.ms_per_trajectory_ >= 0) {
-      pieces = std::clamp(static_cast<int>(b_.ExpectedMsLocked(job) / b_.options_.min_part_ms), 1,
-                          pieces);
-    }
+    const int pieces = b_.PiecesLocked(job, static_cast<int>(workers_.size()));
     const size_t index = jobs_++;
     for (PlanJob& piece : SplitPlanJob(job, pieces)) {
       // Pieces come largest first; each goes to the least loaded worker.

@@ -56,13 +56,17 @@ class RemotePlanningBackend : public PlanningBackend {
     // split across every live worker.
     double min_part_ms = 2.0;
     // A streamed batch (Stream) goes out job by job, each in single-
-    // trajectory pieces to as many workers, only while its requests times the
-    // workers that hear each of them stay within this many per millisecond
-    // of the workers' measured time per trajectory; otherwise it is run
-    // whole, as by Run. udpm delivers every request to every process on its
-    // group and port: workers sharing one hear each other's requests, and on
-    // a few cores that work, moved onto the designer's critical path, costs
-    // more than the overlap gains unless the plans are long (docs/scaling.md).
+    // trajectory pieces to as many workers (fewer where a piece would be
+    // expected below min_part_ms), only while the requests it sends beyond
+    // those of the batch sent whole, times the workers that hear each of
+    // them, stay within this many per millisecond of the workers' measured
+    // time per trajectory; otherwise it is run whole, as by Run. udpm
+    // delivers every request to every process on its group and port:
+    // workers sharing one hear each other's requests, and on a few cores
+    // that work, moved onto the designer's critical path, costs more than
+    // the overlap gains unless the plans are long (docs/scaling.md). Plans
+    // too short to split send no more requests streamed than whole, so they
+    // always stream.
     double stream_deliveries_per_plan_ms = 80.0;
     // A result not heard this long after its request, beyond 4 × the
     // planning expected before it (its own and that of the requests ahead of
@@ -149,6 +153,13 @@ class RemotePlanningBackend : public PlanningBackend {
   std::vector<std::string> AwaitWorkersLocked(std::unique_lock<std::mutex>& lock);
   // From the workers' average time per trajectory; < 0 before any result.
   double ExpectedMsLocked(const PlanJob& job) const;
+  // The shares Run splits `jobs` jobs of expected_ms in all into among
+  // `workers`: one per worker, but none expected below min_part_ms (and no
+  // fewer than the jobs, up to the workers).
+  int SharesLocked(double expected_ms, int jobs, int workers) const;
+  // The pieces a stream splits `job` into among `workers`: one per
+  // trajectory up to the workers, but none expected below min_part_ms.
+  int PiecesLocked(const PlanJob& job, int workers) const;
   // Sends `piece` of jobs[job] to `worker` and records it in *parts.
   void DispatchLocked(size_t job, PlanJob piece, const std::string& worker,
                       std::vector<Part>* parts);
