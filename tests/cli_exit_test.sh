@@ -56,6 +56,24 @@ bad "cred-experiment --methods" "--methods: unknown method 'XX'" "$build/tools/c
 bad "cred-experiment --users 11" "--users" "$build/tools/cred-experiment" --users 11
 bad "cred-planner-worker --lcm-url" "--lcm-url" "$build/services/cred-planner-worker" --lcm-url
 bad "cred-replay without --db" "--db is required" "$build/tools/cred-replay"
+bad "cred-recorder --nice 20" "--nice" "$build/services/cred-recorder" --nice 20
+# The recorder lowers its own CPU priority by --nice levels (default 19), off
+# a round's critical path; 0 keeps the one it was started with.
+for n in 0 5 19; do
+  db=$(mktemp -u --suffix=.db)
+  if [ $n = 19 ]; then nice_flag=(); else nice_flag=(--nice "$n"); fi
+  "$build/services/cred-recorder" --lcm-url memq:// --db "$db" "${nice_flag[@]}" >"$out" 2>"$err" &
+  pid=$!
+  got="" want=$(( $(nice) + n > 19 ? 19 : $(nice) + n ))
+  for _ in $(seq 50); do  # it lowers its priority once it has parsed its flags
+    sleep 0.1
+    got=$(ps -o ni= -p $pid 2>/dev/null | tr -d ' ')
+    [ "$got" = "$want" ] && break
+  done
+  [ "$got" = "$want" ] || { echo "FAIL cred-recorder ${nice_flag[*]:-(default)}: nice $got, expected $want"; failed=1; }
+  kill -TERM $pid 2>/dev/null; wait $pid 2>/dev/null
+  rm -f "$db" "$db"-wal "$db"-shm
+done
 for script in deploy/launch.sh tools/bench-pipeline.sh tools/bench-scaling.sh \
               tests/fault_injection.sh tests/flood_test.sh tests/soak_session.sh; do
   check "$script" "$repo/$script"
