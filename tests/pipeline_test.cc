@@ -251,6 +251,21 @@ TEST(PipelineTest, StreamedBatchBoAsksWhatInProcessPlanningAsks) {
   }
 }
 
+// `count` jobs of optimal plans for 4 random weights each in the domain's
+// default environment, seeded 0, 1, ...
+std::vector<PlanJob> OptimalPlanJobs(const Domain& domain, int count) {
+  std::vector<PlanJob> jobs;
+  for (int j = 0; j < count; ++j) {
+    PlanJob job;
+    job.kind = PlanJob::Kind::kOptimal;
+    job.theta = domain.default_theta();
+    job.weights = Eigen::MatrixXd::Random(4, domain.feature_dim());
+    job.seed = static_cast<uint64_t>(j);
+    jobs.push_back(job);
+  }
+  return jobs;
+}
+
 // A stream sends each job as it is added where that sends no more requests
 // than the batch sent whole would, whatever the delivery budget: navigation's
 // plans take microseconds, each job goes out as one request either way, and
@@ -261,15 +276,7 @@ TEST(PipelineTest, StreamedBatchBoAsksWhatInProcessPlanningAsks) {
 TEST(PipelineTest, PlansTooShortToSplitStreamWhateverTheDeliveryBudget) {
   const testing::TempDir dir("cred_pipeline_test");
   Pipeline p(dir.File("short.db"), 2);
-  std::vector<PlanJob> jobs;
-  for (int j = 0; j < 4; ++j) {
-    PlanJob job;
-    job.kind = PlanJob::Kind::kOptimal;
-    job.theta = p.domain->default_theta();
-    job.weights = Eigen::MatrixXd::Random(4, p.domain->feature_dim());
-    job.seed = static_cast<uint64_t>(j);
-    jobs.push_back(job);
-  }
+  const std::vector<PlanJob> jobs = OptimalPlanJobs(*p.domain, 4);
   LocalPlanningBackend local(*p.domain);
   const auto expected = local.Run(jobs);
   for (const double min_part_ms : {2.0, 0.0}) {
@@ -319,15 +326,7 @@ TEST(PipelineTest, AStreamHandsOverEachJobOnceWithTheTrajectoriesItReturns) {
   RemotePlanningBackend backend(p.transport, b);
   ASSERT_TRUE(backend.WaitForWorkers(3, 10000));
   backend.BeginRound("handover", 1);
-  std::vector<PlanJob> jobs;
-  for (int j = 0; j < 5; ++j) {
-    PlanJob job;
-    job.kind = PlanJob::Kind::kOptimal;
-    job.theta = p.domain->default_theta();
-    job.weights = Eigen::MatrixXd::Random(4, p.domain->feature_dim());
-    job.seed = static_cast<uint64_t>(j);
-    jobs.push_back(job);
-  }
+  const std::vector<PlanJob> jobs = OptimalPlanJobs(*p.domain, 5);
   backend.Run({jobs[0]});  // a measured plan time: later batches stream
   const std::unique_ptr<PlanStream> stream = backend.Stream(static_cast<int>(jobs.size()));
   for (const PlanJob& job : jobs) stream->Add(job);
