@@ -65,8 +65,8 @@ class RemotePlanningBackend : public PlanningBackend {
     // workers sharing one hear each other's requests, and on a few cores
     // that work, moved onto the designer's critical path, costs more than
     // the overlap gains unless the plans are long (docs/scaling.md). Plans
-    // too short to split send no more requests streamed than whole, so they
-    // always stream.
+    // too short to split send no more requests streamed than whole, so once
+    // a plan time is measured they always stream.
     double stream_deliveries_per_plan_ms = 80.0;
     // A result not heard this long after its request, beyond 4 × the
     // planning expected before it (its own and that of the requests ahead of
