@@ -190,7 +190,17 @@ TEST(MultiProcessTest, SessionSurvivesAWorkerKilledMidSession) {
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   s.StopServices();
   const auto heard = listener.rounds();
-  for (const auto& [round, copies] : heard) EXPECT_EQ(copies.size(), 1u) << "round " << round;
+  // The designer re-sends a round until the recorder acknowledges it
+  // (docs/protocol.md), so a busy host may carry copies; each is the same
+  // round, not one planned again after the kill.
+  for (const auto& [round, copies] : heard) {
+    for (const round_t& copy : copies) {
+      EXPECT_EQ(copy.answer, copies.front().answer) << "round " << round;
+      EXPECT_EQ(copy.info_gain, copies.front().info_gain) << "round " << round;
+      EXPECT_EQ(copy.features_a, copies.front().features_a) << "round " << round;
+      EXPECT_EQ(copy.features_b, copies.front().features_b) << "round " << round;
+    }
+  }
   ExpectRecordedAsPublished(s, heard, 8);
 }
 
