@@ -57,11 +57,11 @@ bad "cred-experiment --users 11" "--users" "$build/tools/cred-experiment" --user
 bad "cred-planner-worker --lcm-url" "--lcm-url" "$build/services/cred-planner-worker" --lcm-url
 bad "cred-replay without --db" "--db is required" "$build/tools/cred-replay"
 bad "cred-recorder --nice 20" "--nice" "$build/services/cred-recorder" --nice 20
-# The recorder lowers its own CPU priority by --nice levels (default 19), off
+# The recorder lowers its own CPU priority by --nice levels (default 10), off
 # a round's critical path; 0 keeps the one it was started with.
-for n in 0 5 19; do
+for n in 0 5 10 19; do
   db=$(mktemp -u --suffix=.db)
-  if [ $n = 19 ]; then nice_flag=(); else nice_flag=(--nice "$n"); fi
+  if [ $n = 10 ]; then nice_flag=(); else nice_flag=(--nice "$n"); fi
   "$build/services/cred-recorder" --lcm-url memq:// --db "$db" "${nice_flag[@]}" >"$out" 2>"$err" &
   pid=$!
   got="" want=$(( $(nice) + n > 19 ? 19 : $(nice) + n ))

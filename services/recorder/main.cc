@@ -23,12 +23,14 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--session", options.session_id, "Record only this session id (default: all)");
   app.add_flag("!--no-raw", options.keep_raw_messages, "Do not keep the raw messages");
-  int niceness = 19;
+  int niceness = 10;
   app.add_option("--nice", niceness,
                  "Lower this process's CPU priority by N nice levels at start (0 keeps it). The "
                  "recorder is off a round's critical path (the designer runs up to 4 rounds ahead "
                  "of its acknowledgements), so on a busy host the threads that are on it (the "
-                 "designer, the planner workers, and the messages between them) go first")
+                 "designer, the planner workers, and the messages between them) go first; at 19 "
+                 "a host whose cores are all busy delays its acknowledgements past the "
+                 "designer's 100 ms re-send")
       ->capture_default_str()
       ->check(CLI::Range(0, 19));
   if (const int status = cred::ParseFlags(app, argc, argv); status >= 0) return status;
