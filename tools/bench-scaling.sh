@@ -18,6 +18,11 @@
 # --plan-port: each plan datagram wakes only the process it is for);
 # --plan-port none keeps it on the session URL with everything else.
 #
+# --rounds N runs every session for N rounds; without it the sleeping plans'
+# sessions run 3, tabletop's and Lunar Lander's 10, and navigation's 100: its
+# rounds take about 35 ms, and its messages share of a few per cent settles
+# only over many (at W = 2 on one day, docs/scaling.md: 3.0–6.0 % over 3
+# rounds, 3.4–5.3 % over 10, 3.7–4.1 % over 100).
 # --domains names the real domains measured after the sleeping plans;
 # --plan-ms "" measures the real domains alone.
 # --bo-batch Q runs every session with BO batches of Q environments; without
@@ -29,7 +34,7 @@
 set -euo pipefail
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 bin=${CRED_BUILD_DIR:-$repo/build}
-rounds=3
+rounds=""
 seed=0
 workers="1 2 4 8 16 32"
 plan_ms="5 20 100"
@@ -62,7 +67,8 @@ while [ $# -gt 0 ]; do
     *) die "unknown option '$1' (see --help)" ;;
   esac
 done
-[[ $rounds =~ ^[1-9][0-9]*$ ]] || die "--rounds must be a positive integer, got '$rounds'"
+[ -z "$rounds" ] || [[ $rounds =~ ^[1-9][0-9]*$ ]] || die "--rounds must be a positive integer, got '$rounds'"
+sleep_rounds=${rounds:-3}
 [[ $seed =~ ^[0-9]+$ ]] || die "--seed must be a non-negative integer, got '$seed'"
 for w in $workers $domain_workers; do
   [[ $w =~ ^[1-9][0-9]*$ ]] || die "worker counts must be positive integers, got '$w'"
@@ -78,7 +84,7 @@ fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-# session ID W LAUNCH_FILE CRED_RUN_ARGS...: one udpm session in its own
+# session ID W LAUNCH_FILE CRED_RUN_ARGS...: one udpm session of $session_rounds in its own
 # network namespace; its summary goes to $tmp/ID.fig as "ms/round planning
 # queueing messages queueing% messages%", the mean round time from the
 # session's database (cred run prints it to the millisecond, which resolves
@@ -87,7 +93,7 @@ session() {
   local id=$1 w=$2 launch=$3 ms; shift 3
   "$repo/tests/netns_run.sh" env CRED_BUILD_DIR="$bin" "$repo/deploy/launch.sh" \
     --workers "$w" --launch "$launch" --db "$tmp/$id.db" --logs "$tmp/logs-$id" "${plan_port[@]}" \
-    -- --quiet --rounds "$rounds" --seed "$seed" "${bo_batch[@]}" "$@" >"$tmp/$id.out" 2>&1 &&
+    -- --quiet --rounds "$session_rounds" --seed "$seed" "${bo_batch[@]}" "$@" >"$tmp/$id.out" 2>&1 &&
     ms=$(sqlite3 "$tmp/$id.db" "select printf('%.2f', avg(wall_ms)) from rounds") &&
     [ -n "$ms" ] &&
     awk -v ms="$ms" -f "$repo/tools/run-summary.awk" "$tmp/$id.out" >"$tmp/$id.fig"
@@ -124,7 +130,7 @@ measure() {
 
 dat=$tmp/scaling.dat
 {
-  echo "# tools/bench-scaling.sh --rounds $rounds --seed $seed ${bo_batch[*]} ${plan_port[*]}: udpm, one process per service,"
+  echo "# tools/bench-scaling.sh ${rounds:+--rounds $rounds }--seed $seed ${bo_batch[*]} ${plan_port[*]}: ${rounds:-3 (sleeping plans; navigation 100, the other domains 10)} rounds; udpm, one process per service,"
   echo "# $(nproc) cores, $(date -u +%Y-%m-%dT%H:%MZ). Rounds per second from the mean round"
   echo "# time; efficiency = (speed-up over W = 1) / W; planning, queueing, messages: the"
   echo "# designer's wait for workers per round (cred run's summary)."
@@ -132,6 +138,7 @@ dat=$tmp/scaling.dat
 failed=0
 printf '%-24s %3s %9s %9s %8s %10s %9s %9s %9s %9s\n' session W "ms/round" "rounds/s" \
   speed-up efficiency planning queueing messages "msg share"
+session_rounds=$sleep_rounds
 for x in $plan_ms; do
   launch=$tmp/sleep-$x.launch
   sed "/^worker\*/s/\$/ --sleep-plan-ms $x/" "$repo/deploy/one-host.launch" >"$launch"
@@ -140,6 +147,7 @@ for x in $plan_ms; do
 done
 if [ $domains = 1 ]; then
   for domain in $domain_list; do
+    if [ "$domain" = navigation ]; then session_rounds=${rounds:-100}; else session_rounds=${rounds:-10}; fi
     measure "$domain" "$domain" "$repo/deploy/one-host.launch" "$domain_workers" --domain "$domain"
   done
 fi
