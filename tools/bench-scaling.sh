@@ -68,7 +68,6 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ -z "$rounds" ] || [[ $rounds =~ ^[1-9][0-9]*$ ]] || die "--rounds must be a positive integer, got '$rounds'"
-sleep_rounds=${rounds:-3}
 [[ $seed =~ ^[0-9]+$ ]] || die "--seed must be a non-negative integer, got '$seed'"
 for w in $workers $domain_workers; do
   [[ $w =~ ^[1-9][0-9]*$ ]] || die "worker counts must be positive integers, got '$w'"
@@ -84,7 +83,7 @@ fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-# session ID W LAUNCH_FILE CRED_RUN_ARGS...: one udpm session of $session_rounds in its own
+# session ID W LAUNCH_FILE CRED_RUN_ARGS...: one udpm session of $session_rounds rounds in its own
 # network namespace; its summary goes to $tmp/ID.fig as "ms/round planning
 # queueing messages queueing% messages%", the mean round time from the
 # session's database (cred run prints it to the millisecond, which resolves
@@ -138,7 +137,7 @@ dat=$tmp/scaling.dat
 failed=0
 printf '%-24s %3s %9s %9s %8s %10s %9s %9s %9s %9s\n' session W "ms/round" "rounds/s" \
   speed-up efficiency planning queueing messages "msg share"
-session_rounds=$sleep_rounds
+session_rounds=${rounds:-3}
 for x in $plan_ms; do
   launch=$tmp/sleep-$x.launch
   sed "/^worker\*/s/\$/ --sleep-plan-ms $x/" "$repo/deploy/one-host.launch" >"$launch"
